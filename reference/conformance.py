@@ -43,61 +43,14 @@ import numpy as np
 
 import lagdyn
 
+from .comparison import LABELS, QUANTITIES, engine_values, gravity_scale, lagdyn_values, scales  # noqa: F401
+from .comparison import difference
 from .engines import ENGINES, EngineError, engine
 
 RTOL = 1e-12
 COND_MAX = 1e10
-QUANTITIES = ("M", "C", "Cmat", "G", "tau", "qdd")
-LABELS = {"M": "M(q)", "C": "C(q, q̇)", "Cmat": "C matrix", "G": "G(q)", "tau": "τ", "qdd": "q̈ (forward)"}
 PATHS = ("api", "literal")
 PATH_LABELS = {"api": "lagdyn API", "literal": "literal L1–L10"}
-
-
-# -- the values compared ------------------------------------------------------------------
-def lagdyn_values(robot, q, qd, qdd, path: str = "api") -> dict:
-    """lagdyn's M, C, Cmat, G, τ (and q̈ from τ for the API) at one state."""
-    if path == "literal":
-        le = lagdyn.lagrange_euler(robot, q, qd, qdd)
-        return {"M": le.M, "C": le.C, "Cmat": np.einsum("ikm,m->ik", le.h, qd), "G": le.G,
-                "tau": le.tau}
-    from lagdyn.fast import mcg
-    M, C, G = mcg(robot, q, qd)
-    tau = robot.inverse_dynamics(q, qd, qdd)
-    return {"M": M, "C": C, "Cmat": robot.coriolis_matrix(q, qd), "G": G, "tau": tau,
-            "qdd": robot.forward_dynamics(q, qd, tau)}
-
-
-def engine_values(eng, q, qd, qdd, tau_in=None) -> dict:
-    """The engine's values of the same quantities (q̈ from τ_in when given)."""
-    out = {"M": eng.mass_matrix(q), "C": eng.coriolis(q, qd), "G": eng.gravity(q),
-           "tau": eng.inverse_dynamics(q, qd, qdd)}
-    try:
-        out["Cmat"] = eng.coriolis_matrix(q, qd)
-    except NotImplementedError:
-        pass
-    if tau_in is not None:
-        out["qdd"] = eng.forward_dynamics(q, qd, tau_in)
-    return out
-
-
-def gravity_scale(robot, q) -> float:
-    """|g| Σ_k m_k ρ_k, ρ_k the distance of link k's COM from the origin of frame 0."""
-    A0 = robot.forward_kinematics(q)
-    r = np.einsum("kxy,ky->kx", A0[:, :3, :3], np.array([l.com for l in robot.links])) + A0[:, :3, 3]
-    m = np.array([l.mass for l in robot.links])
-    return float(np.linalg.norm(robot.g) * np.sum(m * np.linalg.norm(r, axis=1)))
-
-
-def scales(robot, ref: dict, q, qd, qdd) -> dict:
-    """The scale of each quantity at this state (see the module docstring)."""
-    s = {"M": np.abs(ref["M"]).max()}
-    vq, aq = np.abs(qd).max(initial=0.0), np.abs(qdd).max(initial=0.0)
-    s["C"] = max(np.abs(ref["C"]).max(), s["M"] * vq ** 2)
-    s["Cmat"] = max(np.abs(ref["Cmat"]).max() if "Cmat" in ref else 0.0, s["M"] * vq)
-    s["G"] = max(np.abs(ref["G"]).max(), gravity_scale(robot, q))
-    s["tau"] = max(np.abs(ref["tau"]).max(), s["M"] * aq, s["C"], s["G"])
-    s["qdd"] = s["tau"]
-    return {k: max(v, 1e-300) for k, v in s.items()}
 
 
 # -- one comparison -----------------------------------------------------------------------
@@ -151,9 +104,9 @@ def compare(robot, eng, q, qd, qdd, path: str = "api", ours: dict | None = None)
         a, b = np.asarray(ours[k]), np.asarray(theirs[k])
         if a.shape != b.shape:
             raise ValueError(f"{robot.name}: {k} has shape {a.shape} in lagdyn, {b.shape} in {eng.name}")
-        d = np.abs(ours["M"] @ (a - b)) if k == "qdd" else np.abs(a - b)
+        d = difference(k, a, b, ours["M"])            # inf where either side is not finite
         idx = np.unravel_index(int(np.argmax(d)), d.shape)
-        err = float(d[idx] / s[k]) if np.all(np.isfinite(d)) else math.inf
+        err = float(d[idx] / s[k])
         out.append(Finding(robot.name, eng.name, k, path, err, tuple(int(i) for i in idx),
                            float(a[idx]), float(b[idx]), float(s[k]), state, 1))
     return out
