@@ -255,10 +255,10 @@ def verdict(agree: dict[tuple[str, str], bool], causes: dict[str, str] | None = 
     every other it was compared with, at least two others remain, and those all agree with each
     other; `causes` gives an engine's documented cause, added to its verdict."""
     table = {frozenset(p): bool(ok) for p, ok in agree.items() if p[0] != p[1]}
-    parties = sorted({x for p in table for x in p}, key=lambda x: (x != LAGDYN, x))
+    seen = list(dict.fromkeys(x for p in agree for x in p))          # the table's order
+    parties = [LAGDYN] * (LAGDYN in seen) + [x for x in seen if x != LAGDYN]
     if all(table.values()):
-        return Verdict(AGREE, None, "lagdyn and " + _and([x for x in parties if x != LAGDYN]) + " agree"
-                       if len(parties) > 1 else "nothing to compare")
+        return Verdict(AGREE, None, _and(parties) + " agree" if len(parties) > 1 else "nothing to compare")
     for x in parties:
         others = [y for y in parties if y != x]
         against = [table[frozenset((x, y))] for y in others if frozenset((x, y)) in table]
@@ -269,8 +269,8 @@ def verdict(agree: dict[tuple[str, str], bool], causes: dict[str, str] | None = 
             cause = (causes or {}).get(x)
             return Verdict(ENGINE_ODD, x, f"engine {x} disagrees with lagdyn and the other engines"
                            + (f" (known cause: {cause})" if cause else ""))
-    split = [" vs ".join(sorted(p, key=lambda x: (x != LAGDYN, x))) for p, ok in table.items() if not ok]
-    return Verdict(NO_MAJORITY, None, "no majority (" + ", ".join(sorted(split)) + " disagree"
+    split = [" vs ".join(sorted(p, key=parties.index)) for p, ok in table.items() if not ok]
+    return Verdict(NO_MAJORITY, None, "no majority (" + ", ".join(split) + " disagree"
                    + (", and no third computes it)" if len(parties) == 2 else ")"))
 
 

@@ -13,10 +13,10 @@ from pathlib import Path
 
 from lagdyn.files import write_atomic as write_one
 
-from .run import DEFAULT_TOLERANCE, QUANTITIES, Report, build
+from .run import DEFAULT_TOLERANCE, QUANTITIES, RobotReport, build
 
 FORMATS = ("md", "html", "json")
-__all__ = ["DEFAULT_TOLERANCE", "FORMATS", "QUANTITIES", "Report", "build", "render", "schema",
+__all__ = ["DEFAULT_TOLERANCE", "FORMATS", "QUANTITIES", "RobotReport", "build", "render", "schema",
            "validate", "write", "write_atomic", "write_file"]
 
 
@@ -37,7 +37,7 @@ def to_json(data: dict) -> str:
     return json.dumps(data, indent=2, ensure_ascii=False, allow_nan=False) + "\n"
 
 
-def render(report: Report, formats=FORMATS) -> dict[str, bytes]:
+def render(report: RobotReport, formats=FORMATS) -> dict[str, bytes]:
     """file name -> content, all rendered in memory before anything is written."""
     out = {}
     if "json" in formats:
@@ -53,7 +53,7 @@ def render(report: Report, formats=FORMATS) -> dict[str, bytes]:
     return out
 
 
-def write(report: Report, folder, formats=FORMATS) -> list[Path]:
+def write(report: RobotReport, folder, formats=FORMATS) -> list[Path]:
     """Render and write the report's files into `folder`; returns their paths."""
     return write_atomic(Path(folder), render(report, formats))
 

@@ -13,14 +13,14 @@ import io
 import numpy as np
 from matplotlib.ticker import NullFormatter
 
-from .run import QUANTITIES, Report
+from .run import QUANTITIES, RobotReport
 
 FLOOR = 1e-18          # below double rounding of any SI quantity: where exact zeros are drawn
 MARKERS = {"pinocchio": "o", "mujoco": "x"}
 COLORS = {"pinocchio": "tab:blue", "mujoco": "tab:orange"}
 
 
-def figures(report: Report) -> dict[str, tuple[bytes, str]]:
+def figures(report: RobotReport) -> dict[str, tuple[bytes, str]]:
     """name -> (PNG bytes, caption)."""
     out = {}
     engines = [n for n, e in report.data["engines"].items() if e["loaded"]]
@@ -80,7 +80,7 @@ def _heatmap(rows: dict, names: list[str]):
     return fig
 
 
-def _distributions(report: Report, engines: list[str]):
+def _distributions(report: RobotReport, engines: list[str]):
     fig = _figure(12, 3.0, left=0.06, right=0.98, bottom=0.18, top=0.88, wspace=0.25)
     axes = fig.subplots(1, len(QUANTITIES), squeeze=False)[0]
     tol = report.data["tolerance"]

@@ -9,29 +9,34 @@ states (q, q̇, q̈):
                      it costs O(n⁴) per state
     newton_euler     τ by lagdyn's recursive Newton–Euler, every sample
     task_space       the end-effector Jacobian J against Pinocchio's frame Jacobian
-    engines          MuJoCo against Pinocchio, so that a disagreement between the two shows
+    engines          every engine against every other, pairwise ("mujoco vs pinocchio")
 
-States and tolerance are the conformance suite's (reference.conformance): `sample_states`
-(rest, the limits, axes lined up and near-singular, q̇ and q̈ zero, ordinary or large) and its
-rule: the error of a quantity at a state is max |a − b| over its entries divided by the scale of
-the quantity at that state (`conformance.scales`, from the reference engine's values). A row
+With lagdyn's row against each engine and the engines' rows against each other, each quantity
+of each lagdyn route gets a verdict (reference.comparison.verdict): who is the odd one out.
+
+States are the conformance suite's (reference.conformance.sample_states); values, scales and
+errors are reference.comparison's: the error of a quantity at a state is max |a − b| over its
+entries divided by the scale of the quantity at that state (from the reference's values). A row
 passes when its worst relative error, max_rel, is at most the tolerance.
 """
 from __future__ import annotations
 
-import importlib.util
+import math
 import sys
 import time
 from dataclasses import dataclass, field
 from importlib import metadata
+from itertools import combinations
 
 import numpy as np
 
 import lagdyn
+from lagdyn.com import potential_energy
 from lagdyn.model import Robot
+from reference import comparison as cmp
 from reference import conformance
 
-QUANTITIES = ("M", "C", "G", "tau")
+QUANTITIES = cmp.DYNAMICS                     # M, C, G, τ
 # what each quantity depends on: the parts of the worst state worth printing
 INPUTS = {"M": ("q",), "C": ("q", "qd"), "G": ("q",), "tau": ("q", "qd", "qdd"), "J": ("q",)}
 DEFAULT_TOLERANCE = 1e-9
@@ -43,9 +48,18 @@ FD_STEP = 1e-6              # central differences: error ~ h² (truncation) + ε
 FD_TOLERANCE = 1e-6         # relative, for checks that use finite differences
 PD_TOLERANCE = 1e-12        # λ_min > PD_TOLERANCE · λ_max: beyond cond 1e12 M is singular in double
 CHUNK = 250                 # engine calls per progress step
+LAGDYN_ROUTES = ("lagdyn", "lagrange_euler", "newton_euler")    # the routes that get verdicts
+
+ROUTE_LABELS = {
+    "lagdyn": "lagdyn fast path vs engine",
+    "lagrange_euler": "literal L1–L10 (lagdyn.lagrange_euler) vs engine",
+    "newton_euler": "τ by lagdyn.newton_euler vs engine",
+    "task_space": "end-effector Jacobian vs Pinocchio's frame Jacobian",
+    "engines": "each engine vs each other",
+}
 
 
-# -- states ----------------------------------------------------------------------------------
+# -- states and values --------------------------------------------------------------------------
 
 @dataclass
 class States:
@@ -64,17 +78,8 @@ class States:
     def take(self, k: int) -> States:
         return States(self.q[:k], self.qd[:k], self.qdd[:k])
 
-
-def lagdyn_values(robot: Robot, s: States) -> dict[str, np.ndarray]:
-    """M, C, G, τ by lagdyn's fast path."""
-    return {"M": robot.mass_matrix(s.q), "C": robot.coriolis(s.q, s.qd),
-            "G": robot.gravity(s.q), "tau": robot.inverse_dynamics(s.q, s.qd, s.qdd)}
-
-
-def lagrange_euler_values(robot: Robot, s: States) -> dict[str, np.ndarray]:
-    """M, C, G, τ by the literal L1–L10, one state at a time."""
-    out = [lagdyn.lagrange_euler(robot, q, qd, qdd) for q, qd, qdd in zip(s.q, s.qd, s.qdd)]
-    return {k: np.array([getattr(le, k) for le in out]) for k in QUANTITIES}
+    def chunk(self, a: int, b: int) -> States:
+        return States(self.q[a:b], self.qd[a:b], self.qdd[a:b])
 
 
 def le_samples(robot: Robot, samples: int) -> int:
@@ -83,98 +88,94 @@ def le_samples(robot: Robot, samples: int) -> int:
     return int(min(samples, LE_SAMPLES, max(1, LE_BUDGET // per_state)))
 
 
-def engine_values(eng, s: States, tick=lambda k: None) -> dict[str, np.ndarray | Exception]:
-    """M, C, G, τ by an engine, in chunks (so a progress bar can move); a failing call is kept
-    as its exception, so that the report can say what went wrong."""
-    calls = {"M": lambda c: eng.mass_matrix(c.q), "C": lambda c: eng.coriolis(c.q, c.qd),
-             "G": lambda c: eng.gravity(c.q), "tau": lambda c: eng.inverse_dynamics(c.q, c.qd, c.qdd)}
-    out: dict = {}
-    for k, call in calls.items():
-        parts = []
-        try:
-            for a in range(0, len(s), CHUNK):
-                c = States(s.q[a:a + CHUNK], s.qd[a:a + CHUNK], s.qdd[a:a + CHUNK])
-                parts.append(np.asarray(call(c), dtype=float))
-                tick(len(c.q))
-            out[k] = np.concatenate(parts)
-        except Exception as e:           # the report says which call failed and why
-            out[k] = e
-            tick(len(s) - sum(len(p) for p in parts))
-    return out
+@dataclass
+class EngineRun:
+    """One engine's M, C, G, τ on the states (a failing call kept as its exception), the seconds
+    each took, and the scales of the quantities at each state from its values."""
+    values: dict
+    seconds: dict
+    scales: dict | None = None
 
 
-# -- one comparison --------------------------------------------------------------------------
+def run_engine(eng, s: States, tick=lambda k: None) -> EngineRun:
+    """comparison.engine_values in chunks of CHUNK states, so that a progress bar can move."""
+    values, seconds = {}, {}
+    for k in QUANTITIES:
+        t0, parts = time.perf_counter(), []
+        for a in range(0, len(s), CHUNK):
+            c = s.chunk(a, a + CHUNK)
+            part = cmp.engine_values(eng, c.q, c.qd, c.qdd, quantities=(k,), errors="keep")[k]
+            tick(len(c))
+            if isinstance(part, Exception):
+                tick(len(s) - a - len(c))
+                values[k] = part
+                break
+            parts.append(part)
+        else:
+            values[k] = np.concatenate(parts)
+        seconds[k] = time.perf_counter() - t0
+    return EngineRun(values, seconds)
 
-def state_scales(robot: Robot, ref: dict, s: States) -> dict[str, np.ndarray]:
-    """conformance.scales at every state: the scale of M, C, G, τ per sample, (K,) each."""
-    out = {k: np.empty(len(s)) for k in QUANTITIES}
-    for b in range(len(s)):
-        sc = conformance.scales(robot, {k: ref[k][b] for k in QUANTITIES}, s.q[b], s.qd[b], s.qdd[b])
-        for k in QUANTITIES:
-            out[k][b] = sc[k]
-    return out
 
+# -- one row ------------------------------------------------------------------------------------
 
-def compare(a, b, quantity: str, s: States, scale, tolerance: float, note: str = "") -> dict:
+def compare(a, b, quantity: str, s: States, scale, tolerance: float, note: str = "",
+            seconds: float = 0.0) -> dict:
     """One row: errors of a against b over the states s (a, b: (K, n) or (K, n, n)); scale (K,)
     is the quantity's scale at each state."""
+    t0 = time.perf_counter()
     a, b = np.asarray(a, float), np.asarray(b, float)
     K = len(s)
     if a.shape != b.shape:
         return failed_row(quantity, K, f"shapes differ: {a.shape} vs {b.shape}")
-    diff = np.abs(a - b).reshape(K, -1)
-    if not np.all(np.isfinite(diff)):
-        k = int(np.argmax(~np.all(np.isfinite(diff), axis=1)))
-        return failed_row(quantity, K, f"non-finite values at sample {k}",
+    c = cmp.compare(quantity, a, b, scale)
+    if not c.finite:
+        k = int(np.argmax(~np.isfinite(c.rel)))
+        side = "lagdyn" if not np.all(np.isfinite(a[k])) else "the engine"
+        return failed_row(quantity, K, f"non-finite values at sample {k} ({side})",
                           worst=_worst(s, quantity, k, None, a.shape))
-    per_sample = diff.max(axis=1)
-    rel = per_sample / scale
-    k = int(np.argmax(rel))
-    entry = int(np.argmax(diff[k]))
     row = {
         "samples": K,
-        "max_abs": float(per_sample.max()),
-        "max_rel": float(rel[k]),
-        "median_abs": float(np.median(per_sample)),
-        "median_rel": float(np.median(rel)),
-        "scale": float(scale[k]),
-        "worst": _worst(s, quantity, k, entry, a.shape, a, b),
-        "pass": bool(rel[k] <= tolerance),
+        "max_abs": float(c.abs.max()),
+        "max_rel": c.max_rel,
+        "median_abs": float(np.median(c.abs)),
+        "median_rel": float(np.median(c.rel)),
+        "scale": float(scale[c.sample]),
+        "worst": _worst(s, quantity, c.sample, c.index, a.shape, a, b),
+        "pass": c.agrees(tolerance),
         "note": "",
     }
     if not row["pass"]:
         row["note"] = note
+    row["time_s"] = round(seconds + time.perf_counter() - t0, 6)
     # kept for the pictures, dropped from report.json
-    row["_per_sample_rel"] = rel
-    row["_entry_max"] = diff.max(axis=0).reshape(a.shape[1:])
+    row["_per_sample_rel"] = c.rel
+    row["_entry_max"] = c.entry_max
     return row
 
 
 def failed_row(quantity: str, samples: int, why: str, worst=None) -> dict:
     return {"samples": samples, "max_abs": None, "max_rel": None, "median_abs": None,
-            "median_rel": None, "scale": None, "worst": worst, "pass": False, "note": why}
+            "median_rel": None, "scale": None, "worst": worst, "pass": False, "note": why, "time_s": 0.0}
 
 
-def _worst(s: States, quantity, k, entry, shape, a=None, b=None) -> dict:
+def _worst(s: States, quantity, k, index, shape, a=None, b=None) -> dict:
     state = {"q": s.q, "qd": s.qd, "qdd": s.qdd}
     w = {name: (state[name][k].tolist() if name in INPUTS.get(quantity, ()) else None)
          for name in ("q", "qd", "qdd")}
     w["sample"] = k
-    if entry is None:
-        w["index"] = None
-        return w
-    index = np.unravel_index(entry, shape[1:])
-    w["index"] = [int(i) for i in index]
-    w["value"] = float(a[(k, *index)])
-    w["reference"] = float(b[(k, *index)])
+    w["index"] = None if index is None else list(index)
+    if index is not None:
+        w["value"] = float(a[(k, *index)])
+        w["reference"] = float(b[(k, *index)])
     return w
 
 
-# -- physical checks -------------------------------------------------------------------------
+# -- physical checks -----------------------------------------------------------------------------
 
 def physical_checks(robot: Robot, s: States, tolerance: float) -> dict:
     """Properties every correct model has, checked on lagdyn's fast path, each error relative to
-    the conformance scale of the quantity at its state:
+    the scale of the quantity at its state (reference.comparison.scales):
 
         M symmetric                |M − Mᵀ| / s_M ≤ tolerance
         M positive definite        λ_min > 1e-12 λ_max
@@ -183,70 +184,69 @@ def physical_checks(robot: Robot, s: States, tolerance: float) -> dict:
         potential energy           G = ∂U/∂q, U = −Σ m_k gᵀ ⁰r_k (central differences);  / s_G
     The three with finite differences are held to FD_TOLERANCE."""
     s = s.take(min(len(s), CHECK_SAMPLES))
-    q, qd, n = s.q, s.qd, robot.dof
-    M = robot.mass_matrix(q)
-    C = robot.coriolis(q, qd)
-    G = robot.gravity(q)
-    sc = state_scales(robot, {"M": M, "C": C, "G": G, "tau": robot.inverse_dynamics(q, qd, s.qdd)}, s)
-    vq = np.abs(qd).max(axis=1)
-    s_Cmat = np.maximum(sc["M"] * vq, 1e-300)
-    out = {}
+    own = cmp.lagdyn_values(robot, s.q, s.qd, s.qdd, quantities=QUANTITIES)
+    sc = cmp.scales(robot, own, s.q, s.qd, s.qdd)
+    return {"M_symmetric": _check_symmetric(own["M"], sc, tolerance, s),
+            "M_positive_definite": _check_positive_definite(own["M"], s),
+            **_check_energy(robot, s, own, sc)}
 
+
+def _check_symmetric(M, sc, tolerance, s: States) -> dict:
     asym = np.abs(M - np.swapaxes(M, 1, 2)).max(axis=(1, 2)) / sc["M"]
-    out["M_symmetric"] = _check("M(q) = M(q)ᵀ", asym, tolerance, s, "|M − Mᵀ| / s_M")
+    return _check("M(q) = M(q)ᵀ", asym, tolerance, s, "|M − Mᵀ| / s_M")
 
+
+def _check_positive_definite(M, s: States) -> dict:
     lam = np.linalg.eigvalsh(0.5 * (M + np.swapaxes(M, 1, 2)))
-    ratio = lam[:, 0] / lam[:, -1]
+    top = lam[:, -1]
+    ratio = np.where(top > 0, lam[:, 0] / np.where(top > 0, top, 1.0), 0.0)   # M = 0: ratio 0
     k = int(np.argmin(ratio))
-    out["M_positive_definite"] = {
-        "what": f"M(q) positive definite: λ_min > {PD_TOLERANCE:g} λ_max", "value": float(ratio[k]),
-        "bound": PD_TOLERANCE, "samples": len(s), "pass": bool(ratio[k] > PD_TOLERANCE),
-        "detail": f"min λ_min/λ_max = {ratio[k]:.3g} at sample {k} (λ_min = {lam[k, 0]:.3g}), "
-                  f"q = {np.array2string(q[k], precision=4, separator=', ', max_line_width=10**6)}"}
+    q = np.array2string(s.q[k], precision=4, separator=", ", max_line_width=10**6)
+    detail = (f"min λ_min/λ_max = {ratio[k]:.3g} at sample {k} (λ_min = {lam[k, 0]:.3g}), q = {q}"
+              if top[k] > 0 else f"M = 0 at sample {k}: no joint moves any mass, q = {q}")
+    return {"what": f"M(q) positive definite: λ_min > {PD_TOLERANCE:g} λ_max", "value": float(ratio[k]),
+            "bound": PD_TOLERANCE, "samples": len(s), "pass": bool(ratio[k] > PD_TOLERANCE),
+            "detail": detail}
 
+
+def _check_energy(robot: Robot, s: States, own: dict, sc: dict) -> dict:
+    q, qd, n = s.q, s.qd, robot.dof
+    floors = cmp.robot_floors(robot)
+    vq = np.abs(qd).max(axis=1)
     # Ṁ = dM/dt along q̇: M at q ± h q̇, the step scaled so that h |q̇|∞ ≤ FD_STEP
     h = FD_STEP / np.maximum(vq, 1.0)
     Mdot = (robot.mass_matrix(q + h[:, None] * qd) - robot.mass_matrix(q - h[:, None] * qd)) / (2 * h[:, None, None])
     N = Mdot - 2 * robot.coriolis_matrix(q, qd)
+    s_Cmat = np.maximum(sc["M"] * vq, floors["Cmat"])
     skew = np.abs(N + np.swapaxes(N, 1, 2)).max(axis=(1, 2)) / s_Cmat
-    out["Mdot_minus_2C_skew"] = _check("Ṁ − 2C skew-symmetric (Ṁ by central differences)",
-                                       skew, FD_TOLERANCE, s, "|N + Nᵀ| / s_Cmat, N = Ṁ − 2C")
-
-    power = np.einsum("bi,bi->b", qd, C)
+    power = np.einsum("bi,bi->b", qd, own["C"])
     dK = 0.5 * np.einsum("bi,bij,bj->b", qd, Mdot, qd)
-    err = np.abs(power - dK) / np.maximum(sc["C"] * np.abs(qd).sum(axis=1), 1e-300)
-    out["energy_kinetic"] = _check("q̇ᵀ C(q, q̇) = ½ q̇ᵀ Ṁ q̇: dK/dt = q̇ᵀ(τ − G)", err, FD_TOLERANCE, s,
-                                   "|q̇ᵀC − ½q̇ᵀṀq̇| / (s_C Σ|q̇_i|)")
-
-    dU = np.empty_like(G)
+    kinetic = np.abs(power - dK) / np.maximum(sc["C"] * np.abs(qd).sum(axis=1), floors["C"])
+    dU = np.empty_like(own["G"])
     for i in range(n):
         e = np.zeros(n)
         e[i] = FD_STEP
-        dU[:, i] = (potential(robot, q + e) - potential(robot, q - e)) / (2 * FD_STEP)
-    err = np.abs(G - dU).max(axis=1) / sc["G"]
-    out["energy_potential"] = _check("G(q) = ∂U/∂q, U = −Σ m_k gᵀ ⁰r_k (central differences)",
-                                     err, FD_TOLERANCE, s, "|G − ∂U/∂q| / s_G")
-    return out
-
-
-def potential(robot: Robot, q) -> np.ndarray:
-    """U(q) = −Σ_k m_k gᵀ ⁰r_k, ⁰r_k the centre of mass of link k in frame 0; (B,)."""
-    A0 = robot.forward_kinematics(q)                          # (B, n, 4, 4)
-    com = np.array([l.com for l in robot.links])
-    m = np.array([l.mass for l in robot.links])
-    r = np.einsum("bkij,kj->bki", A0[..., :3, :3], com) + A0[..., :3, 3]
-    return -np.einsum("k,bki,i->b", m, r, robot.g)
+        dU[:, i] = (potential_energy(robot, q + e) - potential_energy(robot, q - e)) / (2 * FD_STEP)
+    potential = np.abs(own["G"] - dU).max(axis=1) / sc["G"]
+    return {
+        "Mdot_minus_2C_skew": _check("Ṁ − 2C skew-symmetric (Ṁ by central differences)", skew,
+                                     FD_TOLERANCE, s, "|N + Nᵀ| / s_Cmat, N = Ṁ − 2C"),
+        "energy_kinetic": _check("q̇ᵀ C(q, q̇) = ½ q̇ᵀ Ṁ q̇: dK/dt = q̇ᵀ(τ − G)", kinetic, FD_TOLERANCE, s,
+                                 "|q̇ᵀC − ½q̇ᵀṀq̇| / (s_C Σ|q̇_i|)"),
+        "energy_potential": _check("G(q) = ∂U/∂q, U = −Σ m_k gᵀ ⁰r_k (central differences)", potential,
+                                   FD_TOLERANCE, s, "|G − ∂U/∂q| / s_G"),
+    }
 
 
 def _check(what, rel, bound, s: States, measure: str) -> dict:
-    """A check from its relative error at each state."""
+    """A check from its relative error at each state (a non-finite error fails it)."""
+    rel = np.where(np.isfinite(rel), rel, math.inf)
     k = int(np.argmax(rel))
     return {"what": what, "value": float(rel[k]), "bound": bound, "samples": len(s),
-            "pass": bool(rel[k] <= bound),
-            "detail": f"max {measure} = {rel[k]:.3g} at sample {k}"}
+            "pass": bool(rel[k] <= bound), "detail": f"max {measure} = {rel[k]:.3g} at sample {k}"}
 
 
-# -- the sweep -------------------------------------------------------------------------------
+# -- the sweep -------------------------------------------------------------------------------------
 
 def sweep_joint(robot: Robot) -> int:
     """The joint to sweep: the second one (a shoulder, where gravity acts) of arms, else the first."""
@@ -263,188 +263,218 @@ def sweep(robot: Robot, engines: dict, seed: int) -> dict:
     q[:, j] = x
     qd0 = np.random.default_rng(seed).standard_normal(robot.dof)
     qd = np.repeat(qd0[None], SWEEP_POINTS, axis=0)
-    curves = {"lagdyn": {"M": robot.mass_matrix(q), "C": robot.coriolis(q, qd), "G": robot.gravity(q)}}
+    curves = {"lagdyn": cmp.lagdyn_values(robot, q, qd, qd, quantities=("M", "C", "G"))}
     for name, eng in engines.items():
         try:
-            curves[name] = {"M": eng.mass_matrix(q), "C": eng.coriolis(q, qd), "G": eng.gravity(q)}
-        except Exception:                # already reported by the comparisons
+            curves[name] = cmp.engine_values(eng, q, qd, qd, quantities=("M", "C", "G"))
+        except Exception:                # noqa: BLE001 - already reported by the comparisons
             pass
-    return {"joint": j, "name": robot.joint_names[j], "type": robot.joints[j].type, "x": x,
-            "q": q[0], "qd": qd0, "curves": curves}
+    return {"joint": j, "name": robot.joint_names[j], "type": robot.joints[j].type,
+            "types": [jt.type for jt in robot.joints], "joint_names": robot.joint_names,
+            "x": x, "q": q[0], "qd": qd0, "curves": curves}
 
 
-# -- the whole report ------------------------------------------------------------------------
-
-ROUTE_LABELS = {
-    "lagdyn": "lagdyn fast path vs engine",
-    "lagrange_euler": "literal L1–L10 (lagdyn.lagrange_euler) vs engine",
-    "newton_euler": "τ by lagdyn.newton_euler vs engine",
-    "task_space": "end-effector Jacobian vs Pinocchio's frame Jacobian",
-    "engines": "MuJoCo vs Pinocchio",
-}
-
+# -- the report, stage by stage --------------------------------------------------------------------
 
 @dataclass
-class Report:
+class RobotReport:
     """report.json's content (`data`) and the arrays the pictures are drawn from."""
     data: dict
     rows: dict = field(default_factory=dict)      # (route, quantity, engine) -> row with arrays
     sweep: dict | None = None
 
 
-def versions() -> dict:
-    out = {"lagdyn": lagdyn.__version__, "python": sys.version.split()[0], "numpy": np.__version__}
-    for dist in ("pin", "mujoco", "example-robot-data"):
-        try:
-            out[dist] = metadata.version(dist)
-        except metadata.PackageNotFoundError:
-            out[dist] = None
-    return out
+class Stages:
+    """Times the stages of a report and tells a progress bar: stages(name, total) -> tick(k)."""
 
+    def __init__(self, progress=None):
+        self.shown = progress or (lambda stage, total=None: (lambda k=1: None))
+        self.timings: dict[str, float] = {}
+        self.t0 = self.start = time.perf_counter()
+        self.stage = None
 
-def model_as_read(robot: Robot) -> dict:
-    joints = []
-    for j in robot.joints:
-        joints.append({"name": j.name, "type": j.type,
-                       "parent": "base" if j.parent < 0 else robot.joints[j.parent].name,
-                       "limits": [float(x) for x in j.limits], "axis": [float(x) for x in j.axis],
-                       "dh": ({k: (float(v) if isinstance(v, (int, float)) else v) for k, v in j.dh.items()}
-                              if j.dh else None)})
-    links = [{"name": l.name, "mass": float(l.mass), "com": l.com.tolist(),
-              "inertia": np.asarray(l.inertia, float).tolist()} for l in robot.links]
-    return {"name": robot.name, "kind": robot.kind, "source": str(robot.source),
-            "gravity": np.asarray(robot.g, float).tolist(), "joints": joints, "links": links,
-            "warnings": list(robot.warnings)}
-
-
-def _have(module: str) -> bool:
-    try:
-        return importlib.util.find_spec(module) is not None
-    except ModuleNotFoundError:
-        return False
-
-
-def build(robot: Robot, *, samples: int, seed: int, engines=("pinocchio", "mujoco"),
-          tolerance: float = DEFAULT_TOLERANCE, command: str = "", progress=None) -> Report:
-    """Compare `robot` with each engine on `samples` states.
-
-    progress(stage, total) -> tick(k), called as each stage starts (total None: of unknown length)."""
-    import reference
-
-    t0 = time.perf_counter()
-    timings: dict[str, float] = {}
-    shown = progress or (lambda stage, total=None: (lambda k=1: None))
-    clock = [t0, None]
-
-    def progress(stage, total=None):
-        """Start a stage: close the previous one's clock, tell the progress bar."""
+    def __call__(self, stage, total=None):
         now = time.perf_counter()
-        if clock[1]:
-            timings[clock[1]] = round(timings.get(clock[1], 0.0) + now - clock[0], 3)
-        clock[:] = [now, stage]
-        return shown(stage, total) if stage else None
+        if self.stage:
+            self.timings[self.stage] = round(self.timings.get(self.stage, 0.0) + now - self.start, 3)
+        self.start, self.stage = now, stage
+        return self.shown(stage, total) if stage else None
 
-    progress("sampling states")
-    s = States.sample(robot, samples, seed)
-    progress("lagdyn: M, C, G, τ")
-    own = lagdyn_values(robot, s)
 
-    progress("loading the engines")
-    loaded, info, values = {}, {}, {}
-    for name in engines:
+def load_engines(robot: Robot, names) -> tuple[dict, dict]:
+    """(name -> engine for those that loaded, name -> what each loaded or why not)."""
+    import reference
+    from reference.engines import refusal
+    loaded, info = {}, {}
+    for name in names:
         try:
+            why = refusal(name, robot)
+            if why:
+                raise reference.EngineError(name, str(robot.source or robot.name), why)
             eng = reference.engine(name, robot)
         except reference.EngineError as e:
-            info[name] = {"loaded": False, "version": _engine_version(name), "source": None,
-                          "warnings": [], "error": str(e)}
+            info[name] = _not_loaded(name, str(e))
             continue
-        except Exception as e:            # an engine crashing on a file is a finding, not a crash
-            info[name] = {"loaded": False, "version": _engine_version(name), "source": None,
-                          "warnings": [], "error": f"{name}: {type(e).__name__}: {e}"}
+        except Exception as e:            # noqa: BLE001 - an engine crashing on a file is a finding
+            info[name] = _not_loaded(name, f"{name}: {type(e).__name__}: {e}")
             continue
         loaded[name] = eng
         info[name] = {"loaded": True, "version": eng.version, "source": eng.source,
                       "warnings": list(eng.warnings), "error": None}
-    for name, eng in loaded.items():
-        values[name] = engine_values(eng, s, progress(f"{name}: M, C, G, τ", 4 * samples))
-    progress("scales of the quantities at each state")
-    scales = {}                          # engine -> quantity -> (samples,), from its own values
-    for name in loaded:
-        ref = {k: own[k] if isinstance(v, Exception) else v for k, v in values[name].items()}
-        scales[name] = state_scales(robot, ref, s)
+    return loaded, info
 
-    report = Report(data={})
-    routes = {"lagdyn": {}}
 
-    def why(name):
+def _not_loaded(name: str, error: str) -> dict:
+    return {"loaded": False, "version": _engine_version(name), "source": None, "warnings": [], "error": error}
+
+
+class Rows:
+    """The rows of every route: routes[route][quantity][engine] and rows[(route, quantity, engine)]."""
+
+    def __init__(self, info: dict, runs: dict, tolerance: float):
+        self.info, self.runs, self.tolerance = info, runs, tolerance
+        self.routes: dict = {}
+        self.rows: dict = {}
+
+    def add(self, route, quantity, name, row):
+        self.routes.setdefault(route, {}).setdefault(quantity, {})[name] = row
+        self.rows[(route, quantity, name)] = row
+
+    def why(self, name) -> str:
         """What an engine changed: the likely cause of a failing row."""
-        w = info[name]["warnings"]
+        w = self.info[name]["warnings"]
         return f"{name}: " + "; ".join(w) if w else ""
 
-    def add(route, quantity, name, row):
-        routes.setdefault(route, {}).setdefault(quantity, {})[name] = row
-        report.rows[(route, quantity, name)] = row
-
-    def against(route, mine: dict, sub: States, names):
+    def against(self, route, mine: dict, s: States, names):
+        """lagdyn's values `mine` on states s (the first len(s) samples) against each engine."""
         for name in names:
-            if name not in loaded:
-                for k in mine:
-                    add(route, k, name, failed_row(k, len(sub), f"{name} could not load the robot: "
-                                                   f"{info[name]['error']}"))
-                continue
+            run = self.runs.get(name)
             for k, a in mine.items():
-                b = values[name][k]
-                if isinstance(b, Exception):
-                    add(route, k, name, failed_row(k, len(sub), f"{name} failed: {type(b).__name__}: {b}"))
+                if run is None:
+                    row = failed_row(k, len(s), f"{name} could not load the robot: {self.info[name]['error']}")
+                elif isinstance(run.values[k], Exception):
+                    e = run.values[k]
+                    row = failed_row(k, len(s), f"{name} failed: {type(e).__name__}: {e}")
                 else:
-                    add(route, k, name, compare(a, b[:len(sub)], k, sub, scales[name][k][:len(sub)],
-                                                    tolerance, why(name)))
+                    row = compare(a, run.values[k][:len(s)], k, s, run.scales[k][:len(s)], self.tolerance,
+                                  self.why(name), run.seconds[k] * len(s) / max(len(run.values[k]), 1))
+                self.add(route, k, name, row)
 
-    progress("comparisons")
-    against("lagdyn", own, s, engines)
+    def engine_pairs(self, s: States):
+        """Every loaded engine against every other, b's values against a's (a first in ENGINES)."""
+        for a, b in combinations(list(self.runs), 2):
+            for k in QUANTITIES:
+                va, vb = self.runs[a].values[k], self.runs[b].values[k]
+                if isinstance(va, Exception) or isinstance(vb, Exception):
+                    row = failed_row(k, len(s), "an engine call failed (see its row against lagdyn)")
+                else:
+                    row = compare(vb, va, k, s, self.runs[a].scales[k], self.tolerance,
+                                  "; ".join(x for x in (self.why(b), self.why(a)) if x),
+                                  self.runs[a].seconds[k] + self.runs[b].seconds[k])
+                self.add("engines", k, pair_name(a, b), row)
 
-    sub = s.take(le_samples(robot, samples))
-    progress(f"literal L1–L10 on {len(sub)} states")
-    against("lagrange_euler", lagrange_euler_values(robot, sub), sub, engines)
 
-    if _have("lagdyn.newton_euler"):
-        progress("Newton–Euler")
-        # the function from its module: importing lagdyn.newton_euler rebinds the package's name
-        from lagdyn.newton_euler import newton_euler
-        against("newton_euler", {"tau": np.asarray(newton_euler(robot, s.q, s.qd, s.qdd))}, s, engines)
+def pair_name(a: str, b: str) -> str:
+    """The key of an engine-vs-engine row: "mujoco vs pinocchio" compares MuJoCo's values with Pinocchio's."""
+    return f"{b} vs {a}"
 
-    if "pinocchio" in loaded and "mujoco" in loaded:
-        progress("comparisons")
+
+def verdicts(rows: Rows) -> dict:
+    """route -> quantity -> the verdict of comparison.verdict, from lagdyn's rows against each
+    engine and the engines' rows against each other (a row that could not be computed is no
+    evidence either way)."""
+    names = list(rows.runs)
+    pairs = {}
+    for a, b in combinations(names, 2):
         for k in QUANTITIES:
-            a, b = values["mujoco"][k], values["pinocchio"][k]
-            if isinstance(a, Exception) or isinstance(b, Exception):
-                add("engines", k, "mujoco", failed_row(k, samples, "an engine call failed (see above)"))
-            else:
-                add("engines", k, "mujoco", compare(a, b, k, s, scales["pinocchio"][k], tolerance,
-                                                    why("mujoco") or why("pinocchio")))
+            row = rows.rows.get(("engines", k, pair_name(a, b)))
+            if row and row["max_rel"] is not None:
+                pairs[(k, a, b)] = row["pass"]
+    causes = {n: "; ".join(rows.info[n]["warnings"]) for n in names if rows.info[n]["warnings"]}
+    out = {}
+    for route in LAGDYN_ROUTES:
+        for k, per in rows.routes.get(route, {}).items():
+            table = {(cmp.LAGDYN, n): r["pass"] for n, r in per.items() if n in names and r["max_rel"] is not None}
+            table.update({(a, b): ok for (kk, a, b), ok in pairs.items() if kk == k})
+            v = cmp.verdict(table, causes)
+            out.setdefault(route, {})[k] = {**v.as_dict(), "agree": {
+                (pair_name(b, a) if a == cmp.LAGDYN else pair_name(a, b)): ok for (a, b), ok in table.items()}}
+    return out
 
-    if "pinocchio" in loaded and _have("reference.task_space"):
-        progress("task space")
-        _task_space_rows(robot, loaded["pinocchio"], s, tolerance, add)
 
-    progress("physical checks")
+def build(robot: Robot, *, samples: int, seed: int, engines=None,
+          tolerance: float = DEFAULT_TOLERANCE, command: str = "", progress=None) -> RobotReport:
+    """Compare `robot` with each engine (default: every engine that accepts it) on `samples` states.
+
+    progress(stage, total) -> tick(k), called as each stage starts (total None: of unknown length)."""
+    from reference.engines import engines_for
+    names = list(engines_for(robot) if engines is None else engines)
+    stages = Stages(progress)
+    stages("sampling states")
+    s = States.sample(robot, samples, seed)
+    stages("lagdyn: M, C, G, τ")
+    own = cmp.lagdyn_values(robot, s.q, s.qd, s.qdd, quantities=QUANTITIES)
+    stages("loading the engines")
+    loaded, info = load_engines(robot, names)
+    runs = {name: run_engine(eng, s, stages(f"{name}: M, C, G, τ", 4 * samples)) for name, eng in loaded.items()}
+    stages("scales of the quantities at each state")
+    for run in runs.values():
+        ref = {k: own[k] if isinstance(v, Exception) else v for k, v in run.values.items()}
+        run.scales = cmp.scales(robot, ref, s.q, s.qd, s.qdd)
+    rows = Rows(info, runs, tolerance)
+    _lagdyn_routes(robot, s, own, rows, names, stages)
+    stages("each engine vs each other")
+    rows.engine_pairs(s)
+    if "pinocchio" in loaded:
+        stages("task space")
+        _task_space_rows(robot, loaded["pinocchio"], s, rows)
+    stages("physical checks")
     checks = physical_checks(robot, s, tolerance)
-    progress("sweep")
-    report.sweep = sweep(robot, loaded, seed)
-    progress(None)
+    stages("sweep")
+    swept = sweep(robot, loaded, seed)
+    stages(None)
+    data = _assemble(robot, s, rows, checks, swept, samples=samples, seed=seed, tolerance=tolerance,
+                     command=command, elapsed=time.perf_counter() - stages.t0, timings=stages.timings)
+    return RobotReport(data=data, rows=rows.rows, sweep=swept)
 
-    failures = []
-    for name, e in info.items():
-        if not e["loaded"]:
-            failures.append(f"{name} could not load the robot: {e['error']}")
-    for (route, k, name), row in report.rows.items():
-        if not row["pass"] and name in loaded:        # an engine that did not load: said above
-            failures.append(_failure_line(route, k, name, row, tolerance))
-    for key, c in checks.items():
-        if not c["pass"]:
-            failures.append(f"physical check {key} fails: {c['detail']}")
 
-    report.data = {
+def _lagdyn_routes(robot: Robot, s: States, own: dict, rows: Rows, names, stages):
+    """lagdyn's three routes (fast path, literal L1–L10, Newton–Euler) against each engine."""
+    from lagdyn.newton_euler import newton_euler       # the function: the package rebinds the name
+    stages("comparisons")
+    rows.against("lagdyn", own, s, names)
+    sub = s.take(le_samples(robot, len(s)))
+    stages(f"literal L1–L10 on {len(sub)} states")
+    rows.against("lagrange_euler", cmp.lagdyn_values(robot, sub.q, sub.qd, sub.qdd, "literal", QUANTITIES),
+                 sub, names)
+    stages("Newton–Euler")
+    rows.against("newton_euler", {"tau": np.asarray(newton_euler(robot, s.q, s.qd, s.qdd))}, s, names)
+
+
+def _task_space_rows(robot, pin_engine, s, rows: Rows):
+    """J of the last link against Pinocchio's frame Jacobian (reference.task_space)."""
+    from reference import task_space
+    sub = s.take(min(len(s), CHECK_SAMPLES))
+    t0 = time.perf_counter()
+    try:
+        mine, theirs = task_space.jacobians(robot, pin_engine, sub.q)
+    except Exception as e:               # noqa: BLE001 - the report says why
+        rows.add("task_space", "J", "pinocchio", failed_row("J", len(sub), f"{type(e).__name__}: {e}"))
+        return
+    # J mixes unit axes and lengths; its scale at a state is its largest entry, at least 1 (a
+    # revolute joint's axis is a unit vector; a robot of only prismatic joints has unit columns)
+    sc = np.maximum(np.abs(theirs).reshape(len(sub), -1).max(axis=1, initial=0.0), 1.0)
+    rows.add("task_space", "J", "pinocchio",
+             compare(mine, theirs, "J", sub, sc, rows.tolerance, seconds=time.perf_counter() - t0))
+
+
+# -- report.json -------------------------------------------------------------------------------------
+
+def _assemble(robot, s, rows: Rows, checks, swept, *, samples, seed, tolerance, command, elapsed,
+              timings) -> dict:
+    routes = dict(rows.routes)
+    failures, notes = failures_and_notes(rows, checks, tolerance)
+    data = {
         "robot": robot.name,
         "file": str(robot.source),
         "dof": robot.dof,
@@ -452,46 +482,77 @@ def build(robot: Robot, *, samples: int, seed: int, engines=("pinocchio", "mujoc
         "samples": samples,
         "seed": seed,
         "tolerance": tolerance,
-        "engines": info,
+        "engines": rows.info,
         "pass": not failures,
         "failures": failures,
-        "quantities": _public(routes.pop("lagdyn")),
+        "notes": notes,
+        "verdicts": verdicts(rows),
+        "quantities": _public(routes.pop("lagdyn", {})),
         "routes": {r: {"label": ROUTE_LABELS[r], "samples": _samples_of(q), "quantities": _public(q)}
                    for r, q in routes.items()},
         "checks": checks,
         "model": model_as_read(robot),
-        "sweep": {"joint": report.sweep["name"], "index": report.sweep["joint"],
-                  "points": SWEEP_POINTS, "q": report.sweep["q"].tolist(), "qd": report.sweep["qd"].tolist()},
+        "sweep": {"joint": swept["name"], "index": swept["joint"], "points": SWEEP_POINTS,
+                  "q": swept["q"].tolist(), "qd": swept["qd"].tolist()},
         "command": command,
         "versions": versions(),
-        "elapsed_s": round(time.perf_counter() - t0, 3),
+        "elapsed_s": round(elapsed, 3),
         "timings": timings,
     }
-    return report
+    return json_safe(data)
 
 
-def _task_space_rows(robot, pin_engine, s, tolerance, add):
-    """J of the last link against Pinocchio's frame Jacobian (reference.task_space)."""
-    from reference import task_space
-    sub = s.take(min(len(s), CHECK_SAMPLES))
-    try:
-        mine, theirs = task_space.jacobians(robot, pin_engine, sub.q)
-    except Exception as e:
-        add("task_space", "J", "pinocchio", failed_row("J", len(sub), f"{type(e).__name__}: {e}"))
-        return
-    # J mixes unit axes and lengths; its scale at a state is its largest entry (≥ 1 for a revolute joint)
-    sc = np.maximum(np.abs(theirs).reshape(len(sub), -1).max(axis=1), 1e-300)
-    add("task_space", "J", "pinocchio", compare(mine, theirs, "J", sub, sc, tolerance))
+def failures_and_notes(rows: Rows, checks: dict, tolerance: float) -> tuple[list[str], list[dict]]:
+    """One line per engine that did not load, failing row and failing check; the notes of the
+    failing rows (what an engine changed), each once with the rows it concerns."""
+    failures, notes = [], {}
+    for name, e in rows.info.items():
+        if not e["loaded"]:
+            failures.append(f"{name} could not load the robot: {e['error']}")
+    for (route, k, name), row in rows.rows.items():
+        engine_rows = name in rows.runs or route == "engines"
+        if row["pass"] or not engine_rows:            # an engine that did not load: said above
+            continue
+        what = row_label(route, k, name)
+        failures.append(_failure_line(what, row, tolerance))
+        if row["note"] and row["max_rel"] is not None:
+            notes.setdefault(row["note"], []).append(what)
+    for key, c in checks.items():
+        if not c["pass"]:
+            failures.append(f"physical check {key} fails: {c['detail']}")
+    return failures, [{"text": text, "rows": what} for text, what in notes.items()]
 
 
-def _failure_line(route, k, name, row, tolerance) -> str:
-    what = f"{k} ({ROUTE_LABELS[route].replace('engine', name)})"
+def row_label(route: str, k: str, name: str) -> str:
+    """"M (lagdyn fast path vs mujoco)", "M (mujoco vs pinocchio)"."""
+    return f"{k} ({name})" if route == "engines" else f"{k} ({ROUTE_LABELS[route].replace('engine', name)})"
+
+
+def _failure_line(what: str, row: dict, tolerance: float) -> str:
     if row["max_rel"] is None:
         return f"{what}: {row['note']}"
     w = row["worst"]
-    line = (f"{what}: max relative error {row['max_rel']:.3g} > {tolerance:g}, worst at entry "
+    return (f"{what}: max relative error {row['max_rel']:.3g} > {tolerance:g}, worst at entry "
             f"{tuple(w['index'])} of sample {w['sample']}")
-    return line + (f" — {row['note']}" if row["note"] else "")
+
+
+def json_safe(data):
+    """data with every NaN or infinite float replaced by None, its path and value listed under
+    "nonfinite" (report.json is strict JSON: no NaN, no Infinity)."""
+    found = []
+
+    def walk(x, path):
+        if isinstance(x, float) and not math.isfinite(x):
+            found.append({"path": path, "value": repr(x)})
+            return None
+        if isinstance(x, dict):
+            return {k: walk(v, f"{path}.{k}" if path else str(k)) for k, v in x.items()}
+        if isinstance(x, (list, tuple)):
+            return [walk(v, f"{path}[{i}]") for i, v in enumerate(x)]
+        return x
+    out = walk(data, "")
+    out["nonfinite"] = found
+    return out
 
 
 def _public(quantities: dict) -> dict:
@@ -504,8 +565,37 @@ def _samples_of(quantities: dict) -> int:
     return max(row["samples"] for rows in quantities.values() for row in rows.values())
 
 
+def model_as_read(robot: Robot) -> dict:
+    joints = []
+    for j in robot.joints:
+        joints.append({"name": j.name, "type": j.type,
+                       "parent": "base" if j.parent < 0 else robot.joints[j.parent].name,
+                       "limits": [float(x) for x in j.limits], "axis": [float(x) for x in j.axis],
+                       "dh": ({k: (float(v) if isinstance(v, (int, float)) else v) for k, v in j.dh.items()}
+                              if j.dh else None)})
+    links = [{"name": l.name, "mass": float(l.mass), "com": np.asarray(l.com, float).tolist(),
+              "inertia": np.asarray(l.inertia, float).tolist()} for l in robot.links]
+    return {"name": robot.name, "kind": robot.kind, "source": str(robot.source),
+            "gravity": np.asarray(robot.g, float).tolist(), "joints": joints, "links": links,
+            "warnings": list(robot.warnings)}
+
+
+def versions() -> dict:
+    from reference.engines import ENGINES
+    out = {"lagdyn": lagdyn.__version__, "python": sys.version.split()[0], "numpy": np.__version__}
+    for dist in ("example-robot-data", *(DISTRIBUTIONS.get(n, n) for n in ENGINES)):
+        try:
+            out[dist] = metadata.version(dist)
+        except metadata.PackageNotFoundError:
+            out[dist] = None
+    return out
+
+
+DISTRIBUTIONS = {"pinocchio": "pin", "rtb": "roboticstoolbox-python"}     # engine -> PyPI name
+
+
 def _engine_version(name: str):
     try:
-        return metadata.version({"pinocchio": "pin"}.get(name, name))
+        return metadata.version(DISTRIBUTIONS.get(name, name))
     except metadata.PackageNotFoundError:
         return None
