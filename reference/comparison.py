@@ -244,9 +244,10 @@ class Verdict:
     kind: str
     odd: str | None
     text: str
+    cause: str | None = None       # the odd engine's known cause, as given to verdict()
 
     def as_dict(self) -> dict:
-        return {"kind": self.kind, "odd": self.odd, "text": self.text}
+        return {"kind": self.kind, "odd": self.odd, "text": self.text, "cause": self.cause}
 
 
 def verdict(agree: dict[tuple[str, str], bool], causes: dict[str, str] | None = None) -> Verdict:
@@ -268,7 +269,7 @@ def verdict(agree: dict[tuple[str, str], bool], causes: dict[str, str] | None = 
                 return Verdict(LAGDYN_ODD, x, "lagdyn disagrees with every engine")
             cause = (causes or {}).get(x)
             return Verdict(ENGINE_ODD, x, f"engine {x} disagrees with lagdyn and the other engines"
-                           + (f" (known cause: {cause})" if cause else ""))
+                           + (f" (known cause: {cause})" if cause else ""), cause or None)
     split = [" vs ".join(sorted(p, key=parties.index)) for p, ok in table.items() if not ok]
     return Verdict(NO_MAJORITY, None, "no majority (" + ", ".join(split) + " disagree"
                    + (", and no third computes it)" if len(parties) == 2 else ")"))
