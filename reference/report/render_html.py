@@ -53,13 +53,14 @@ def render(data: dict, figures: dict[str, tuple[bytes, str]]) -> str:
     if data["model"]["warnings"]:
         out.append("<h2>Warnings from reading the file</h2><ul>"
                    + "".join(f"<li>{escape(w)}</li>" for w in data["model"]["warnings"]) + "</ul>")
-    for i, (heading, (header, rows), text) in enumerate(tables.sections(data)):
-        out.append(f"<h2>{escape(heading)}</h2>")
-        if text:
-            out.append(f"<p>{escape(text)}</p>")
-        out.append(table(header, rows) if rows else "<p>(none)</p>")
-        if i == 1 and figures:          # the pictures right after lagdyn vs the engines
-            out.append("<h2>Pictures</h2>")
+    for section in tables.sections(data):
+        header, rows = section.table
+        out.append(f'<h2 id="{section.key}">{escape(section.heading)}</h2>')
+        if section.text:
+            out.append(f"<p>{escape(section.text)}</p>")
+        out.append(table(header, rows, section.key) if rows else "<p>(none)</p>")
+        if section.key == tables.FIGURES_AFTER and figures:
+            out.append('<h2 id="pictures">Pictures</h2>')
             out += [image(png, caption, name) for name, (png, caption) in figures.items()]
     out.append(f"<h2>Reproduce</h2><pre>{escape(data['command'])}</pre>")
     out.append(table(*tables.versions(data)))

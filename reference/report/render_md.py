@@ -1,36 +1,43 @@
-"""report.md: the report as Markdown text (the pictures are in report.html)."""
+"""report.md: the report as Markdown text (the pictures are in report.html). Every piece of text
+from the model or an engine is escaped, so that a Markdown renderer shows `<visual>` as written
+instead of taking it for an HTML tag."""
 from __future__ import annotations
 
 from . import tables
 
+# characters a Markdown renderer would read as HTML or as table syntax
+_ESCAPES = {"&": "&amp;", "<": "&lt;", ">": "&gt;", "|": "\\|", "\n": " "}
 
-def _cell(s: str) -> str:
-    return str(s).replace("|", "\\|").replace("\n", " ")
+
+def text(s) -> str:
+    """s as literal Markdown text: HTML-like markup shown, not interpreted."""
+    return "".join(_ESCAPES.get(c, c) for c in str(s))
 
 
 def table(header, rows) -> str:
-    lines = ["| " + " | ".join(_cell(h) for h in header) + " |",
+    lines = ["| " + " | ".join(text(h) for h in header) + " |",
              "|" + "---|" * len(header)]
-    lines += ["| " + " | ".join(_cell(c) for c in row) + " |" for row in rows]
+    lines += ["| " + " | ".join(text(c) for c in row) + " |" for row in rows]
     return "\n".join(lines)
 
 
 def render(data: dict) -> str:
-    out = [f"# lagdyn report: {data['robot']} — {tables.verdict(data['pass'])}", ""]
-    out += [f"- **{k}**: {v}" for k, v in tables.summary(data)]
+    out = [f"# lagdyn report: {text(data['robot'])} — {tables.verdict(data['pass'])}", ""]
+    out += [f"- **{k}**: {text(v)}" for k, v in tables.summary(data)]
     out.append("")
     if data["failures"]:
-        out += ["## Why it fails", ""] + [f"- {f}" for f in data["failures"]] + [""]
+        out += ["## Why it fails", ""] + [f"- {text(f)}" for f in data["failures"]] + [""]
     if data["model"]["warnings"]:
-        out += ["## Warnings from reading the file", ""] + [f"- {w}" for w in data["model"]["warnings"]] + [""]
-    for heading, (header, rows), text in tables.sections(data):
-        out += [f"## {heading}", ""]
-        if text:
-            out += [text, ""]
+        out += ["## Warnings from reading the file", ""] + [f"- {text(w)}" for w in data["model"]["warnings"]] + [""]
+    for section in tables.sections(data):
+        header, rows = section.table
+        out += [f"## {text(section.heading)}", ""]
+        if section.text:
+            out += [text(section.text), ""]
         out += [table(header, rows) if rows else "(none)", ""]
     out += ["## Pictures", "",
             "The heatmap of M's errors, the error distributions and the sweep of joint "
-            f"'{data['sweep']['joint']}' are in report.html beside this file.", ""]
+            f"'{text(data['sweep']['joint'])}' are in report.html beside this file.", ""]
     out += ["## Reproduce", "", "```bash", data["command"], "```", ""]
     header, rows = tables.versions(data)
     out += [table(header, rows), ""]

@@ -2,6 +2,8 @@
 content and written out by render_md and render_html alike."""
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 
 QUANTITY_NAMES = {"M": "M(q)", "C": "C(q, q̇)", "G": "G(q)", "tau": "τ", "J": "J(q)"}
@@ -37,9 +39,40 @@ def engines(data: dict):
     return header, rows
 
 
-def comparisons(quantities: dict, joint_names: list[str]):
-    """One row per quantity and engine."""
+def verdicts(data: dict):
+    """One row per route and quantity of lagdyn: who is the odd one out, and the pairs behind it."""
+    header = ["route", "quantity", "verdict", "pairs that agree", "pairs that disagree"]
+    rows = []
+    for route, per in data["verdicts"].items():
+        for k, v in per.items():
+            yes = [p for p, ok in v["agree"].items() if ok]
+            no = [p for p, ok in v["agree"].items() if not ok]
+            rows.append([ROUTE_NAMES.get(route, route), QUANTITY_NAMES.get(k, k),
+                         ("PASS: " if v["kind"] == "agree" else "FAIL: ") + _verdict_text(v, data["notes"]),
+                         ", ".join(yes) or "—", ", ".join(no) or "—"])
+    return header, rows
+
+
+ROUTE_NAMES = {"lagdyn": "fast path", "lagrange_euler": "literal L1–L10", "newton_euler": "Newton–Euler"}
+
+
+def _verdict_text(v: dict, notes: list[dict]) -> str:
+    """The verdict in words, its cause replaced by the number of the note that gives it."""
+    for i, note in enumerate(notes, 1):
+        if v.get("cause") and note["text"].endswith(v["cause"]):
+            return v["text"].replace(v["cause"], f"note {i}")
+    return v["text"]
+
+
+def notes(data: dict):
+    header = ["#", "note", "rows it concerns"]
+    return header, [[str(i), n["text"], "; ".join(n["rows"])] for i, n in enumerate(data["notes"], 1)]
+
+
+def comparisons(quantities: dict, joint_names: list[str], notes_: list[dict] = ()):
+    """One row per quantity and engine; a failing row's note by its number in Notes."""
     header = ["quantity", "engine", "max abs", "max rel", "median rel", "worst entry", "worst sample", "result"]
+    numbers = {n["text"]: i for i, n in enumerate(notes_, 1)}
     rows = []
     for k, per_engine in quantities.items():
         for name, r in per_engine.items():
@@ -47,6 +80,8 @@ def comparisons(quantities: dict, joint_names: list[str]):
             note = r["note"]
             if note.startswith(f"{name} could not load the robot"):
                 note = f"{name} could not load the robot (see Engines)"
+            elif note in numbers:
+                note = f"note {numbers[note]}"
             rows.append([QUANTITY_NAMES.get(k, k), name, num(r["max_abs"]), num(r["max_rel"]),
                          num(r["median_rel"]), _entry(k, w.get("index"), joint_names),
                          "—" if w.get("sample") is None else str(w["sample"]),
@@ -114,20 +149,45 @@ def versions(data: dict):
     return ["package", "version"], [[k, v or "not installed"] for k, v in data["versions"].items()]
 
 
-def sections(data: dict):
-    """(heading, table or None, text) in reading order; the pictures go after 'Where lagdyn and
-    the engines disagree'."""
-    out = [("Engines", engines(data), "")]
-    out.append(("lagdyn vs the engines", comparisons(data["quantities"], data["joint_names"]),
-                "The fast batched path of lagdyn on every sample."))
+class Section(NamedTuple):
+    """One section of the report: `key` names it (the pictures go after FIGURES_AFTER)."""
+    key: str
+    heading: str
+    table: tuple
+    text: str
+
+
+FIGURES_AFTER = "lagdyn"            # the pictures right after lagdyn's fast path vs the engines
+
+
+def sections(data: dict) -> list[Section]:
+    """The report's sections with a table, in reading order."""
+    out = [Section("engines", "Engines", engines(data), "")]
+    if data["verdicts"]:
+        out.append(Section("verdicts", "Verdicts: who is the odd one out", verdicts(data),
+                           "From lagdyn's row against each engine and the engines' rows against each other: "
+                           "the one that disagrees with all the others, which agree among themselves."))
+    if data["notes"]:
+        out.append(Section("notes", "Notes", notes(data), "What an engine changed in the model: the likely "
+                           "cause of the failing rows named, each said once."))
+    out.append(Section("lagdyn", "lagdyn vs the engines",
+                       comparisons(data["quantities"], data["joint_names"], data["notes"]),
+                       "The fast batched path of lagdyn on every sample."))
     for name, route in data["routes"].items():
-        out.append((route["label"],
-                    comparisons(route["quantities"], data["joint_names"]),
-                    f"{route['samples']} samples."))
-    out.append(("Where the worst cases are", worst_states(data["quantities"]),
-                "Entry (i, j) and state of the largest error of each lagdyn row (the state rounded here; "
-                "in full in report.json, `worst`)."))
-    out.append(("Physical checks", checks(data), "On lagdyn's model."))
-    out.append(("The model as read: joints", joints(data), ""))
-    out.append(("The model as read: inertial parameters", inertias(data), ""))
+        out.append(Section(name, route["label"],
+                           comparisons(route["quantities"], data["joint_names"], data["notes"]),
+                           f"{route['samples']} samples."))
+    out.append(Section("worst", "Where the worst cases are", worst_states(data["quantities"]),
+                       "Entry (i, j) and state of the largest error of each lagdyn row (the state rounded "
+                       "here; in full in report.json, `worst`)."))
+    out.append(Section("checks", "Physical checks", checks(data), "On lagdyn's model."))
+    out.append(Section("joints", "The model as read: joints", joints(data), ""))
+    out.append(Section("inertias", "The model as read: inertial parameters", inertias(data), ""))
+    if data["nonfinite"]:
+        out.append(Section("nonfinite", "Values that were not finite", nonfinite(data),
+                           "Written as null in report.json."))
     return out
+
+
+def nonfinite(data: dict):
+    return ["where in report.json", "value"], [[x["path"], x["value"]] for x in data["nonfinite"]]
