@@ -13,9 +13,11 @@ from pathlib import Path
 import jsonschema
 import numpy as np
 import pytest
+from rich.cells import cell_len
 
 import lagdyn
 import reference
+from reference.engines import engines_for
 from lagdyn.cli import COMMANDS, run as cli_run
 from lagdyn.export import MJCF_MIN_INERTIA
 from reference.cli import ENGINE_COMMANDS
@@ -59,8 +61,21 @@ def lagdyn_exe() -> list[str]:
     return [str(exe)] if exe.exists() else [sys.executable, "-c", "from reference.cli import main; main()"]
 
 
+def strict(text: str) -> dict:
+    """json.loads refusing NaN, Infinity and -Infinity (Python's json accepts them by default)."""
+    def refuse(name):
+        raise ValueError(f"not strict JSON: {name}")
+    return json.loads(text, parse_constant=refuse)
+
+
 def read(folder: Path) -> dict:
-    return json.loads((folder / "report.json").read_text())
+    return strict((folder / "report.json").read_text())
+
+
+def untimed(quantities: dict) -> dict:
+    """The rows without their time_s, which differs from run to run."""
+    return {k: {e: {f: v for f, v in row.items() if f != "time_s"} for e, row in rows.items()}
+            for k, rows in quantities.items()}
 
 
 @pytest.fixture(scope="module")
@@ -68,8 +83,9 @@ def default_run(tmp_path_factory):
     """`lagdyn report` with no robot, as a user runs it first: the installed script, default
     output folder reports/ in the working directory."""
     cwd = tmp_path_factory.mktemp("default")
+    env = {k: v for k, v in os.environ.items() if k not in ("COLUMNS", "LINES")}     # a CI log
     p = subprocess.run([*lagdyn_exe(), "report", "--samples", "40"], cwd=cwd, capture_output=True,
-                       text=True, timeout=120, env={**os.environ, "COLUMNS": "120"})
+                       text=True, timeout=120, env=env)
     return cwd / "reports", p
 
 
@@ -112,8 +128,9 @@ def test_report_json_follows_the_schema(default_run):
         assert data["samples"] == 40 and data["seed"] == 0 and data["tolerance"] == 1e-9
         assert data["dof"] == len(data["joint_names"]) == lagdyn.load(name).dof
         assert data["pass"] is True and data["failures"] == []
+        assert list(data["engines"]) == engines_for(lagdyn.load(name))       # the default
         for k in ("M", "C", "G", "tau"):
-            for e in reference.ENGINES:
+            for e in data["engines"]:
                 row = data["quantities"][k][e]
                 assert row["pass"] and row["max_rel"] <= data["tolerance"]
                 assert set(row["worst"]) >= {"q", "qd", "qdd", "index"}
@@ -144,7 +161,7 @@ def test_versions_and_command_reproduce_the_report(default_run, tmp_path):
     assert argv[:3] == ["lagdyn", "report", "panda"]
     assert lagdyn_cli(*argv[1:], "--out", tmp_path, "--format", "json") == 0
     again = read(tmp_path / "panda")
-    assert again["quantities"] == data["quantities"]
+    assert untimed(again["quantities"]) == untimed(data["quantities"])
 
 
 def test_the_model_as_read_and_the_engines_used(default_run):
@@ -170,7 +187,7 @@ def test_worst_case_is_where_the_error_is(default_run):
     for k, f in (("M", lambda x, w: x.mass_matrix(w["q"])),
                  ("C", lambda x, w: x.coriolis(w["q"], w["qd"])),
                  ("tau", lambda x, w: x.inverse_dynamics(w["q"], w["qd"], w["qdd"]))):
-        for name in reference.ENGINES:
+        for name in data["engines"]:
             row = data["quantities"][k][name]
             w = {key: np.array(v) if v is not None else None for key, v in row["worst"].items()}
             idx = tuple(row["worst"]["index"])
@@ -186,7 +203,7 @@ def test_course_example_matches_the_closed_form(default_run):
     data = read(default_run[0] / "course_rp")
     m1, L1, m2 = 2.0, 0.5, 1.5
     for route in (data["quantities"], data["routes"]["lagrange_euler"]["quantities"]):
-        for name in reference.ENGINES:
+        for name in data["engines"]:
             w = route["M"][name]["worst"]
             d2 = w["q"][1]
             closed = np.array([[m1 * L1 ** 2 + m2 * d2 ** 2, 0], [0, m2]])
@@ -233,9 +250,16 @@ def test_junit_has_a_testcase_per_quantity_and_engine(bad_inertia):
     suite = ET.parse(d / "junit.xml").getroot().find("testsuite")
     cases = {c.get("name"): c for c in suite.findall("testcase")}
     for k in ("M", "C", "G", "tau"):
-        for e in reference.ENGINES:
+        for e in ("pinocchio", "mujoco"):
             case = cases[f"lagdyn.{k}.{e}"]
             assert (case.find("failure") is not None) == (e == "mujoco")
+    for case in cases.values():                 # a time and the measured value against its bound
+        assert float(case.get("time")) >= 0
+        props = {p.get("name"): p.get("value") for p in case.find("properties")}
+        assert ("max_rel" in props and "tolerance" in props) or ("value" in props and "bound" in props)
+    passing = {p.get("name"): p.get("value") for p in cases["lagdyn.M.pinocchio"].find("properties")}
+    row = data["quantities"]["M"]["pinocchio"]
+    assert float(passing["max_rel"]) == row["max_rel"] and float(passing["tolerance"]) == data["tolerance"]
     rows = [r for q in [data["quantities"], *(v["quantities"] for v in data["routes"].values())]
             for per in q.values() for r in per.values()]
     assert int(suite.get("tests")) == len(cases) == len(rows) + len(data["checks"])
@@ -251,12 +275,23 @@ def test_engines_disagreeing_with_lagdyn_and_with_each_other(tmp_path):
                         "--out", tmp_path, "--format", "json")
     assert status == 1
     data = read(tmp_path / "course_rp")
-    for row in (data["quantities"]["M"]["mujoco"], data["routes"]["engines"]["quantities"]["M"]["mujoco"]):
+    pairs = data["routes"]["engines"]["quantities"]["M"]
+    for row in (data["quantities"]["M"]["mujoco"], pairs["mujoco vs pinocchio"]):
         assert row["pass"] is False and row["worst"]["index"] == [0, 0]
         assert row["max_abs"] == pytest.approx(2 * MJCF_MIN_INERTIA, abs=2e-15)
         assert "raised by 1e-14" in row["note"]
     assert any(f.startswith("M (lagdyn fast path vs mujoco)") for f in data["failures"])
-    assert any(f.startswith("M (MuJoCo vs Pinocchio)") for f in data["failures"])
+    assert any(f.startswith("M (mujoco vs pinocchio)") for f in data["failures"])
+    # the verdict names MuJoCo and its cause; the other engines agree with lagdyn
+    v = data["verdicts"]["lagdyn"]["M"]
+    assert (v["kind"], v["odd"]) == ("engine", "mujoco") and "raised by 1e-14" in v["cause"]
+    assert v["text"].startswith("engine mujoco disagrees with lagdyn and the other engines")
+    assert v["agree"]["lagdyn vs pinocchio"] and not v["agree"]["lagdyn vs mujoco"]
+    assert data["verdicts"]["lagdyn"]["C"]["kind"] == "agree"
+    # the note shared by the failing rows is kept once, with every row it concerns
+    assert [n["text"] for n in data["notes"]] == [data["quantities"]["M"]["mujoco"]["note"]]
+    assert "M (lagdyn fast path vs mujoco)" in data["notes"][0]["rows"]
+    assert not any("raised by" in f for f in data["failures"])
     # every failure line matches a row above the tolerance, and the other way round
     rows = [r for q in [data["quantities"], *(v["quantities"] for v in data["routes"].values())]
             for per in q.values() for r in per.values()]
@@ -393,3 +428,143 @@ def test_romeo_small_fails_on_mujoco_and_names_the_link(tmp_path):
     assert any(f"link '{link}'" in w and "triangle inequality" in w for w in data["model"]["warnings"])
     assert all(data["quantities"][k]["pinocchio"]["pass"] for k in ("M", "C", "G", "tau"))
     assert data["failures"] == [f"mujoco could not load the robot: {error}"]
+
+
+# -- the terminal summary and --help ------------------------------------------------------------
+
+def test_summary_in_a_ci_log_uses_its_full_width_and_says_where_it_wrote(default_run):
+    """No terminal and no COLUMNS: the tables are as wide as their content, none of their rows
+    wraps, the physical checks are a table of their own, and the last line names the folders."""
+    out, p = default_run
+    lines = p.stdout.splitlines()
+    panda = lines[next(i for i, line in enumerate(lines) if line.startswith("panda:")):]
+    table = [line for line in panda[1:] if line[:1] in "┏┃┡│└"]
+    first = table[:next(i for i, line in enumerate(table) if line.startswith("└")) + 1]
+    assert len({cell_len(line) for line in first}) == 1 and cell_len(first[0]) > 80   # wider than 80, unwrapped
+    assert "Newton–Euler" in p.stdout and "…" not in p.stdout
+    header = first[1]
+    assert "vs pinocchio" in header and "mujoco vs pinocchio" in header and "verdict" in header
+    assert not any("PASS" in line or "FAIL" in line for line in first)         # no check under an engine
+    assert "physical checks of lagdyn's model" in p.stdout
+    assert lines[-1] == "written: report.json, report.md, report.html into reports/course_rp/, reports/panda/"
+
+
+def test_help_names_defaults_and_ends_with_examples(capsys):
+    with pytest.raises(SystemExit):
+        lagdyn_cli("report", "--help")
+    text = capsys.readouterr().out
+    tail = text.rstrip().splitlines()
+    assert tail[-4] == "examples:" and all(line.startswith("  lagdyn report") for line in tail[-3:])
+    assert "default: every engine that accepts the robot" in " ".join(text.split())
+    assert "default: course_rp and panda" in text and "(default 1000)" in text
+
+
+# -- verdicts -----------------------------------------------------------------------------------
+
+def planted(robot, joint: int, shift: float):
+    """A copy of `robot` whose joint `joint` sits `shift` metres further along x in its parent:
+    lagdyn misreading one row of the file (the robot itself is not changed)."""
+    import dataclasses
+    pre = robot.joints[joint].pre.copy()
+    pre[0, 3] += shift
+    joints = list(robot.joints)
+    joints[joint] = dataclasses.replace(joints[joint], pre=pre)
+    return lagdyn.Robot(name=robot.name, joints=joints, links=list(robot.links), g=robot.g, base=robot.base,
+                        source=robot.source, kind=robot.kind)
+
+
+def test_a_planted_lagdyn_mistake_is_named_by_the_verdict(tmp_path):
+    """Panda's URDF read by Pinocchio and MuJoCo from the original file; lagdyn's reading moved
+    by 5 cm at joint 4: both engines agree with each other and not with lagdyn."""
+    robot = lagdyn.load("panda")
+    wrong = planted(robot, 3, 0.05)
+    assert np.abs(wrong.mass_matrix(np.zeros(robot.dof)) - robot.mass_matrix(np.zeros(robot.dof))).max() > 1e-3
+    data = build(wrong, samples=12, seed=0, engines=("pinocchio", "mujoco")).data
+    validate(data)
+    assert data["pass"] is False
+    for route, k in (("lagdyn", "M"), ("lagdyn", "G"), ("lagdyn", "tau"), ("lagrange_euler", "M"),
+                     ("newton_euler", "tau")):
+        v = data["verdicts"][route][k]
+        assert (v["kind"], v["odd"], v["text"]) == ("lagdyn", "lagdyn", "lagdyn disagrees with every engine")
+        assert v["agree"] == {"lagdyn vs pinocchio": False, "lagdyn vs mujoco": False, "mujoco vs pinocchio": True}
+    # the same robot, read right, agrees
+    assert all(v["kind"] == "agree" for v in build(robot, samples=12, seed=0, engines=("pinocchio", "mujoco"))
+               .data["verdicts"]["lagdyn"].values())
+
+
+# -- odd but valid robots: always a full report, strict JSON -----------------------------------
+
+ODD_ROBOTS = {
+    # a single point mass (no inertia), on its joint's axis: M = C = G = 0
+    "point_mass.yaml": """name: point-mass
+convention: dh
+joints:
+  - {name: j1, type: revolute, theta: 0, d: 0, a: 0, alpha: 0, link: {mass: 1}}
+""",
+    # a massless tip link
+    "massless_link.yaml": """name: massless-link
+convention: dh
+joints:
+  - {name: j1, type: revolute, theta: 0, d: 0, a: 0.5, alpha: 0,
+     link: {mass: 2, com: [-0.25, 0, 0], inertia: [[0.01, 0, 0], [0, 0.01, 0], [0, 0, 0.01]]}}
+  - {name: j2, type: revolute, theta: 0, d: 0, a: 0.3, alpha: 0, link: {mass: 0}}
+""",
+    # negative zeros everywhere a number goes
+    "negative_zero.yaml": """name: negative-zero
+convention: dh
+gravity: [-0.0, -0.0, -9.81]
+joints:
+  - {name: j1, type: revolute, theta: -0.0, d: -0.0, a: 0.5, alpha: -0.0, limits: [-0.0, 3.0],
+     link: {mass: 1.0, com: [-0.0, -0.0, -0.0]}}
+  - {name: j2, type: prismatic, theta: -0.0, d: -0.0, a: -0.0, alpha: -0.0, limits: [-0.0, 0.5],
+     link: {mass: -0.0}}
+""",
+}
+
+
+def test_odd_but_valid_robots_get_a_full_report(tmp_path):
+    """One `lagdyn report` (the installed script, this tree on PYTHONPATH) on the three files."""
+    for name, text in ODD_ROBOTS.items():
+        (tmp_path / name).write_text(text)
+    p = subprocess.run([*lagdyn_exe(), "report", *ODD_ROBOTS, "--samples", "20", "--junit", "junit.xml"],
+                       cwd=tmp_path, capture_output=True, text=True, timeout=180, env=dict(os.environ))
+    assert p.returncode in (0, 1), p.stderr
+    assert "Traceback" not in p.stderr and "Error" not in p.stderr
+    for name in ODD_ROBOTS:
+        folder = tmp_path / "reports" / Path(name).stem
+        data = read(folder)                                   # strict JSON
+        validate(data)
+        assert sorted(x.name for x in folder.iterdir()) == sorted(FILES)
+        assert set(data["quantities"]) == {"M", "C", "G", "tau"}
+        for per in data["quantities"].values():
+            for row in per.values():
+                assert row["max_rel"] is not None and np.isfinite(row["max_rel"])
+    point = read(tmp_path / "reports" / "point_mass")
+    # M = 0 exactly: a moving body without mass; MuJoCo's 1e-14 inertia floor, measured against
+    # the robot's own floor, is MuJoCo's disagreement, and the verdict says so
+    assert point["checks"]["M_positive_definite"]["pass"] is False
+    assert point["checks"]["M_positive_definite"]["value"] == 0.0
+    assert point["verdicts"]["lagdyn"]["M"]["odd"] == "mujoco"
+    assert point["quantities"]["M"]["pinocchio"]["pass"] is True
+    assert read(tmp_path / "reports" / "negative_zero")["model"]["links"][1]["mass"] == 0.0
+    ET.parse(tmp_path / "junit.xml")
+
+
+def test_nonfinite_values_are_written_as_null_with_where_they_were():
+    from reference.report.run import json_safe
+    data = json_safe({"a": {"b": [1.0, float("nan")]}, "c": float("-inf"), "d": 2})
+    assert data["a"]["b"] == [1.0, None] and data["c"] is None and data["d"] == 2
+    assert data["nonfinite"] == [{"path": "a.b[1]", "value": "nan"}, {"path": "c", "value": "-inf"}]
+
+
+def test_markdown_shows_html_like_text_as_written(tmp_path):
+    """MuJoCo drops a mesh it cannot find and says so with `<visual>/<collision>`: report.md
+    must keep the words (a Markdown renderer would take them for HTML tags)."""
+    urdf = tmp_path / "meshy.urdf"
+    sound = BAD_INERTIA.replace('izz="0.05"', 'izz="0.015"')          # within the triangle inequality
+    urdf.write_text(sound.replace('<link name="base"/>', '<link name="base"><visual><geometry>'
+                                  '<mesh filename="missing.stl"/></geometry></visual></link>'))
+    report = build(lagdyn.load(str(urdf)), samples=5, seed=0, engines=("mujoco",))
+    assert any("<visual>/<collision>" in w for w in report.data["engines"]["mujoco"]["warnings"])
+    md = render(report, ("md",))["report.md"].decode()
+    assert "&lt;visual&gt;/&lt;collision&gt; elements removed" in md and "<visual>" not in md
