@@ -13,6 +13,8 @@ from pathlib import Path
 import jsonschema
 import numpy as np
 import pytest
+from hypothesis import assume, given, settings
+from hypothesis import strategies as st
 from rich.cells import cell_len
 
 import lagdyn
@@ -25,6 +27,7 @@ from reference.report import render, schema, validate, write, write_atomic
 from reference.report import plots as plots_module
 from reference.report import render_html as render_html_module
 from reference.report.run import build
+from strategies import examples
 
 FILES = ("report.md", "report.html", "report.json")
 BAD_INERTIA = """<robot name="bad_inertia">
@@ -568,3 +571,53 @@ def test_markdown_shows_html_like_text_as_written(tmp_path):
     assert any("<visual>/<collision>" in w for w in report.data["engines"]["mujoco"]["warnings"])
     md = render(report, ("md",))["report.md"].decode()
     assert "&lt;visual&gt;/&lt;collision&gt; elements removed" in md and "<visual>" not in md
+
+
+# -- any small valid robot file: report.json validates and is strict JSON -------------------------
+
+def _number(lo, hi):
+    return st.one_of(st.sampled_from([0.0, -0.0, lo, hi]), st.floats(lo, hi, allow_nan=False))
+
+
+@st.composite
+def robot_files(draw):
+    """Small robot files: 1–3 DH rows of either type, masses and lengths that may be zero (or
+    -0.0), with or without a centre of mass and a diagonal inertia, any gravity (zero too)."""
+    joints = []
+    for i in range(draw(st.integers(1, 3))):
+        kind = draw(st.sampled_from(["revolute", "prismatic"]))
+        link = {"mass": draw(_number(0.0, 5.0))}
+        if draw(st.booleans()):
+            link["com"] = [draw(_number(-0.5, 0.5)) for _ in range(3)]
+        if draw(st.booleans()):
+            a, b = draw(_number(0.0, 0.1)), draw(_number(0.0, 0.1))
+            c = draw(st.floats(abs(a - b), a + b)) if a + b > 0 else 0.0      # principal moments
+            link["inertia"] = [[a, 0, 0], [0, b, 0], [0, 0, c]]
+        row = {"name": f"j{i}", "type": kind, "theta": draw(_number(-3.0, 3.0)), "d": draw(_number(-0.5, 0.5)),
+               "a": draw(_number(-0.5, 0.5)), "alpha": draw(_number(-3.0, 3.0)), "link": link}
+        if kind == "prismatic":
+            lo = draw(_number(-0.5, 0.4))
+            row["limits"] = [lo, lo + draw(st.floats(0.01, 0.5))]
+        joints.append(row)
+    g = draw(st.sampled_from([[0, 0, -9.81], [0.0, -0.0, 0.0], [0, -9.81, 0]]))
+    return {"name": "random", "convention": draw(st.sampled_from(["dh", "mdh"])), "angles": "rad",
+            "gravity": g, "joints": joints}
+
+
+@settings(max_examples=examples(0.2, at_least=6))
+@given(robot_files())
+def test_any_small_robot_gets_a_valid_strict_report(tmp_path_factory, content):
+    import yaml
+
+    from lagdyn.errors import RobotFileError
+    path = tmp_path_factory.mktemp("random") / "random.yaml"
+    path.write_text(yaml.safe_dump(content))
+    try:
+        robot = lagdyn.load(str(path))
+    except RobotFileError:                      # refused in one line: the loader's concern, not ours
+        assume(False)
+    files = render(build(robot, samples=4, seed=0), ("json", "md"))          # "json" validates
+    data = strict(files["report.json"].decode())
+    validate(data)
+    assert data["failures"] or data["pass"]
+    assert set(data["verdicts"]["lagdyn"]) == {"M", "C", "G", "tau"}

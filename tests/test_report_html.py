@@ -32,10 +32,14 @@ window.addEventListener("load", () => {
   const imgs = [...document.images].map(i => ({w: i.naturalWidth, h: i.naturalHeight,
       complete: i.complete, shown: i.getBoundingClientRect().width}));
   const tables = [...document.querySelectorAll("table")].map(t => ({rows: t.rows.length,
-      height: t.getBoundingClientRect().height}));
+      height: t.getBoundingClientRect().height, cls: t.className,
+      wider: t.getBoundingClientRect().right > document.documentElement.clientWidth + 1}));
+  // the order of the headings and pictures down the page
+  const order = [...document.querySelectorAll("h2[id], figure[id]")].map(e => e.id);
+  const verdicts = [...document.querySelectorAll("table.verdicts tbody tr")].map(r => r.cells[2].textContent);
   const pre = document.createElement("pre");
   pre.id = "probe";
-  pre.textContent = JSON.stringify({imgs, tables, title: document.title,
+  pre.textContent = JSON.stringify({imgs, tables, order, verdicts, title: document.title,
       verdict: document.querySelector("h1 span").textContent});
   document.body.appendChild(pre);
 });
@@ -48,12 +52,22 @@ def reports(tmp_path_factory):
     urdf = d / "bad_inertia.urdf"
     urdf.write_text(BAD_INERTIA)
     out = {}
-    for name in ("course_rp", str(urdf)):
+    for name, tolerance in (("course_rp", 1e-9), (str(urdf), 1e-9), ("course_rp", 1e-15)):
         robot = lagdyn.load(name)
-        folder = d / Path(name).stem
-        write(build(robot, samples=20, seed=0), folder, ("html",))
-        out[Path(name).stem] = folder / "report.html"
+        key = Path(name).stem + ("_strict" if tolerance < 1e-9 else "")
+        folder = d / key
+        write(build(robot, samples=20, seed=0, tolerance=tolerance), folder, ("html",))
+        out[key] = folder / "report.html"
     return out
+
+
+def screenshot(html: Path, png: Path, width: int = 1300, height: int = 4200) -> Path:
+    """A PNG of the page as headless Chromium draws it."""
+    with tempfile.TemporaryDirectory() as profile:
+        subprocess.run([CHROMIUM, *FLAGS, f"--user-data-dir={profile}", "--hide-scrollbars",
+                        f"--window-size={width},{height}", f"--screenshot={png}", html.as_uri()],
+                       capture_output=True, text=True, timeout=90)
+    return png
 
 
 def browse(html: Path, tmp: Path) -> dict:
@@ -103,9 +117,16 @@ def test_chromium_renders_tables_and_images(reports, tmp_path):
     assert len(seen["imgs"]) == 3
     for img in seen["imgs"]:
         assert img["complete"] and img["w"] > 300 and img["h"] > 200 and img["shown"] > 100
-    # summary, engines, five comparisons, worst cases, checks, joints, inertias, versions
-    assert len(seen["tables"]) >= 11
+    # summary, engines, verdicts, five comparisons, worst cases, checks, joints, inertias, versions
+    assert len(seen["tables"]) >= 12
     assert all(t["rows"] >= 2 and t["height"] > 20 for t in seen["tables"])
+    assert not any(t["wider"] for t in seen["tables"])            # nothing runs off the page
+    # the pictures right after lagdyn's fast path vs the engines, by name, not by position
+    order = seen["order"]
+    at = order.index("lagdyn")
+    assert order[at + 1:at + 5] == ["pictures", "heatmap_M", "errors", "sweep"]
+    assert order.index("verdicts") < at < order.index("lagrange_euler")
+    assert all(v.startswith("PASS: lagdyn, pinocchio and mujoco agree") for v in seen["verdicts"])
 
 
 @pytest.mark.skipif(CHROMIUM is None and not os.environ.get("CI"),
@@ -118,3 +139,22 @@ def test_chromium_renders_a_failing_report(reports, tmp_path):
     assert len(seen["imgs"]) == 3 and all(i["w"] > 0 and i["h"] > 0 for i in seen["imgs"])
     text = reports["bad_inertia"].read_text()
     assert "Why it fails" in text and "inertia must satisfy A + B &gt;= C" in text
+
+
+@pytest.mark.skipif(CHROMIUM is None and not os.environ.get("CI"),
+                    reason="Debian's chromium is not installed (.ci/run installs it; under CI this fails)")
+def test_chromium_shows_the_verdict_and_the_note_once(reports, tmp_path):
+    """At a tolerance below MuJoCo's inertia floor: the verdict names MuJoCo, the note saying
+    why is one row of Notes, and the comparison rows point to it by number; the page drawn."""
+    seen = browse(reports["course_rp_strict"], tmp_path)
+    assert seen["verdict"] == "FAIL"
+    assert "FAIL: engine mujoco disagrees with lagdyn and the other engines (known cause: note 1)" in seen["verdicts"]
+    text = reports["course_rp_strict"].read_text()
+    tables = dict(re.findall(r'<table class="(\w+)">(.*?)</table>', text, re.S))
+    assert "raised by 1e-14" in tables["notes"] and "raised by 1e-14" in tables["engine_list"]
+    for name in ("lagdyn", "lagrange_euler", "newton_euler", "engines", "verdicts"):
+        assert "raised by" not in tables.get(name, ""), name              # said once, in Notes
+    assert "FAIL: note 1" in tables["lagdyn"]
+    png = screenshot(reports["course_rp_strict"], tmp_path / "report.png")
+    data = png.read_bytes()
+    assert data[:8] == b"\x89PNG\r\n\x1a\n" and struct.unpack(">II", data[16:24]) == (1300, 4200)

@@ -162,7 +162,7 @@ FIGURES_AFTER = "lagdyn"            # the pictures right after lagdyn's fast pat
 
 def sections(data: dict) -> list[Section]:
     """The report's sections with a table, in reading order."""
-    out = [Section("engines", "Engines", engines(data), "")]
+    out = [Section("engine_list", "Engines", engines(data), "")]
     if data["verdicts"]:
         out.append(Section("verdicts", "Verdicts: who is the odd one out", verdicts(data),
                            "From lagdyn's row against each engine and the engines' rows against each other: "
