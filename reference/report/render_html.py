@@ -22,7 +22,7 @@ ul.failures li { color: #b00020; }
 
 
 def table(header, rows, cls="") -> str:
-    head = "".join(f"<th>{escape(h)}</th>" for h in header)
+    head = "".join(f"<th>{escape(h)}</th>" for h in header) if any(header) else ""
     body = []
     for row in rows:
         cells = []
@@ -31,7 +31,8 @@ def table(header, rows, cls="") -> str:
             mark = c.split(":")[0] if c.startswith(("PASS", "FAIL")) else ""
             cells.append(f'<td class="{mark}">{escape(c)}</td>' if mark else f"<td>{escape(c)}</td>")
         body.append("<tr>" + "".join(cells) + "</tr>")
-    return f'<table class="{cls}"><thead><tr>{head}</tr></thead><tbody>{"".join(body)}</tbody></table>'
+    thead = f"<thead><tr>{head}</tr></thead>" if head else ""
+    return f'<table class="{cls}">{thead}<tbody>{"".join(body)}</tbody></table>'
 
 
 def image(png: bytes, caption: str, name: str) -> str:
