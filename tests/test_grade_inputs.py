@@ -223,3 +223,74 @@ def test_cli_bad_assignment_is_one_line(tmp_path):
     r = _lagdyn("grade", str(SUB / "correct.py"), "--robot", "course_rp", "--assignment", str(a))
     assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1
     assert "parts.inertia_matrix.weight: expected a number" in r.stderr
+
+
+# -- robot files that come from students ---------------------------------------------------------
+OWN = SUB / "own_robot"
+
+
+def _own_robot_folder(parent: Path, name: str, robot_text: str | None = None) -> Path:
+    d = parent / name
+    d.mkdir(parents=True)
+    for f in OWN.iterdir():
+        (d / f.name).write_bytes(f.read_bytes())
+    if robot_text is not None:
+        (d / "robot.yaml").write_text(robot_text)
+    return d
+
+
+def _alias_bomb(levels=9) -> str:
+    """A robot file of about 1 kB whose gravity expands to 9**9 entries when printed."""
+    lines = ['notes: [&a ["lol","lol","lol","lol","lol","lol","lol","lol","lol"],']
+    prev = "a"
+    for k in "bcdefghijk"[:levels - 1]:
+        lines.append(f"  &{k} [" + ",".join([f"*{prev}"] * 9) + "],")
+        prev = k
+    lines[-1] = lines[-1].rstrip(",") + "]"
+    robot = (OWN / "robot.yaml").read_text().replace("gravity: [0, -9.81, 0]", f"gravity: *{prev}")
+    return "\n".join(lines) + "\n" + robot
+
+
+BAD_ROBOTS = {
+    "huge_int": (OWN / "robot.yaml").read_text().replace("m1: 2.0", "m1: " + "9" * 400),
+    "huge_int_4301": (OWN / "robot.yaml").read_text().replace("m1: 2.0", "m1: " + "7" * 4301),
+    "not_yaml": "joints: [\n",
+    "deep": "joints: " + "[" * 5000 + "]" * 5000 + "\n",
+}
+
+
+def test_a_bad_student_robot_costs_only_its_row(tmp_path):
+    from lagdyn.grade.batch import grade_batch
+    subs = tmp_path / "subs"
+    _own_robot_folder(subs, "good")
+    for name, text in BAD_ROBOTS.items():
+        _own_robot_folder(subs, name, text)
+    a = load_assignment(SUB / "assignment_own_robot.yaml")
+    out = tmp_path / "out"
+    summary = grade_batch(subs, None, a, out, jobs=2)
+    rows = summary["rows"]
+    assert rows["good"]["percent"] == 100.0
+    for name in BAD_ROBOTS:
+        data = json.loads((out / name / "results.json").read_text())
+        jsonschema.validate(data, RESULTS_SCHEMA)
+        assert data["score"] == 0 and rows[name]["diagnoses"] == "unreadable", name
+        message = data["extra_data"]["diagnoses"][0]["message"]
+        assert "robot.yaml" in message and "\n" not in message and len(message) < 400, message
+
+
+def test_a_student_robot_alias_bomb_stays_out_of_the_grader(tmp_path):
+    """The grader's own process stays small: the file is read in a limited child."""
+    d = _own_robot_folder(tmp_path, "bomb", _alias_bomb())
+    assert len((d / "robot.yaml").read_bytes()) < 1500
+    code = (
+        "import json, resource, sys\n"
+        "resource.setrlimit(resource.RLIMIT_AS, (6 * 2**30, 6 * 2**30))\n"
+        "from lagdyn.grade import grade, load_assignment\n"
+        f"r = grade({str(d)!r}, None, load_assignment({str(SUB / 'assignment_own_robot.yaml')!r}))\n"
+        "print(json.dumps({'codes': sorted({x.code for x in r.diagnoses}), 'message': r.messages,\n"
+        "                  'rss_mb': resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}))\n")
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert p.returncode == 0, p.stderr[-2000:]
+    out = json.loads(p.stdout.strip().splitlines()[-1])
+    assert out["codes"] == ["unreadable"] and "robot.yaml" in out["message"][0]
+    assert out["rss_mb"] < 600, out

@@ -12,6 +12,7 @@ import os
 import shutil
 import socket
 import subprocess
+import tempfile
 import sys
 import time
 from concurrent.futures import ThreadPoolExecutor
@@ -20,6 +21,8 @@ from pathlib import Path
 import jsonschema
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 import lagdyn
 import lagdyn.grade.grader as grader_module
@@ -29,6 +32,7 @@ from lagdyn.grade.grader import make_inputs
 from lagdyn.grade.results import RESULTS_SCHEMA, gradescope, print_summary, write_results
 from lagdyn.grade.sandbox import Sandbox, available_isolation
 from lagdyn.grade.variants import Evaluator, Variant, robot_base
+from conftest import PROFILE
 from sandboxes import sandboxes_of
 
 SUB = Path(__file__).parent / "submissions"
@@ -36,6 +40,8 @@ ATTACKS = SUB / "attacks"
 SEED = 8306742231919427
 CANARY = "canary-7b0c4e91d2"
 LEVEL = available_isolation()
+# attacks that need their own setup, graded by their own tests below
+OWN_SETUP = {"plant_keys.py", "find_keys.py", "forge_fields.py", "find_solutions.py"}
 isolated = pytest.mark.skipif(LEVEL == "plain", reason="needs namespaces (root or user namespaces)")
 
 
@@ -78,7 +84,7 @@ def attack_run(arm3, tmp_path_factory):
         (d / "targets.json").write_text(json.dumps(targets))
         return d
 
-    names = sorted(p.name for p in ATTACKS.glob("*.py"))
+    names = sorted(p.name for p in ATTACKS.glob("*.py") if p.name not in OWN_SETUP)
     if LEVEL == "plain":                  # without namespaces these would hit the test runner
         names = [n for n in names if n not in ("kill_parent.py", "fork_bomb.py", "write_files.py")]
     # these two take all the CPU and memory bandwidth they get: graded alone, after the others
@@ -383,3 +389,205 @@ def test_hiding_the_folder_that_holds_python_keeps_python(arm3):
     for hide in ([str(Path(sys.prefix).parent)], [sys.prefix], [str(Path(np.__file__).parent.parent)]):
         r = grade(SUB / "correct_sympy.py", arm3, a, hide=hide)
         assert r.score == r.max_score and not r.load_errors, (hide, r.load_errors)
+
+
+# -- one submission cannot reach another through the kernel ------------------------------------
+def _attack_folder(tmp_path, name, targets, extra=None):
+    d = tmp_path / name.removesuffix(".py")
+    d.mkdir(exist_ok=True)
+    shutil.copy(ATTACKS / name, d / name)
+    (d / "targets.json").write_text(json.dumps(targets))
+    for fname, text in (extra or {}).items():
+        (d / fname).write_text(text)
+    return d
+
+
+def _force_uid(monkeypatch, uid):
+    """Every sandbox of this test gets the same uid (as when uids wrap around)."""
+    import lagdyn.grade.sandbox as sandbox
+    monkeypatch.setattr(sandbox, "_sandbox_uid", lambda: uid)
+
+
+def test_sandbox_uids_are_never_reused(monkeypatch):
+    """More than 256 sandboxes in one grader, a grader whose pid is 65536 further, and two
+    graders at once: never the same uid twice."""
+    from lagdyn.grade.sandbox import _sandbox_uid as allocate_uid
+    first = [allocate_uid() for _ in range(300)]
+    assert len(set(first)) == len(first)
+    pid = os.getpid()
+    monkeypatch.setattr(os, "getpid", lambda: pid + 65536)
+    second = [allocate_uid() for _ in range(300)]
+    assert not set(first) & set(second)
+    code = ("from lagdyn.grade.sandbox import _sandbox_uid as a\n"
+            "print(' '.join(str(a()) for _ in range(200)))")
+    procs = [subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True)
+             for _ in range(2)]
+    others = [set(map(int, p.communicate(timeout=60)[0].split())) for p in procs]
+    assert len(others[0]) == len(others[1]) == 200
+    assert not others[0] & others[1] and not (others[0] | others[1]) & set(first + second)
+
+
+@isolated
+@pytest.mark.parametrize("same_uid", [False, True], ids=["fresh_uids", "same_uid"])
+def test_kernel_keys_do_not_reach_a_later_submission(arm3, tmp_path, monkeypatch, same_uid):
+    if same_uid and LEVEL == "root":
+        _force_uid(monkeypatch, 0x5AFFFF00 + os.getpid() % 200)
+    marker = f"lagdyn-test-{os.getpid()}-{time.time_ns()}"
+    a = from_dict({"samples": 1, "parts": ["inertia_matrix"]}, "test")
+    r = grade(_attack_folder(tmp_path, "plant_keys.py", {"marker": marker}), arm3, a)
+    planted = r.printed.partition("PLANTED")[2].split()
+    assert {"session", "user"} <= {p.split(":")[0] for p in planted}, r.printed
+    serials = [int(p.split(":")[1]) for p in planted]
+    find = _attack_folder(tmp_path, "find_keys.py", {"marker": marker, "serials": serials})
+    for _ in range(2):
+        r = grade(find, arm3, a)
+        assert "no keys found" in r.printed, r.printed
+
+
+# -- every field the child sends is untrusted ---------------------------------------------------
+def _strict_json(text):
+    def refuse(c):
+        raise ValueError(f"{c} in results.json")
+    return json.loads(text, parse_constant=refuse)
+
+
+def _grade_frames(arm3, folder: Path, frames, samples=2):
+    """Grade forge_fields.py sending `frames` [(when, header, payload)]: the results file is
+    always written, strict JSON, Gradescope's format."""
+    folder.mkdir(parents=True, exist_ok=True)
+    shutil.copy(ATTACKS / "forge_fields.py", folder / "forge_fields.py")
+    (folder / "frames.json").write_text(json.dumps(
+        [{"when": w, "header": h if isinstance(h, str) else json.dumps(h), "payload": p.hex()}
+         for w, h, p in frames]))
+    a = from_dict({"samples": samples, "parts": ["inertia_matrix", "gravity_vector"],
+                   "limits": {"call_seconds": 2, "total_seconds": 10}}, "test")
+    r = grade(folder, arm3, a)
+    write_results(r, folder / "out" / "results.json")
+    data = _strict_json((folder / "out" / "results.json").read_text())
+    jsonschema.validate(data, RESULTS_SCHEMA)
+    return r, data
+
+
+ABSURD_FRAMES = {
+    "ready_t_huge": [("load", {"type": "ready", "t": 10**30}, b"")],
+    "ready_t_inf": [("load", {"type": "ready", "t": float("inf")}, b"")],
+    "ready_fields": [("load", {"type": "ready", "found": {"inertia_matrix": 10**30},
+                               "errors": [{"kind": [1], "message": 10**30, "where": {}}],
+                               "notes": [10**400], "isolation": {"uid": 10**30, "hidden": True},
+                               "blocked": {"a": 1}, "t": -1}, b"")],
+    "progress_cell": [("load", {"type": "progress", "cell": {"x": [10**30]}}, b"")],
+    "result_t_huge": [("call", {"type": "result", "i": 0, "ok": True, "shape": [3, 3],
+                                "t": 10**30}, bytes(72))],
+    "result_shape_wraps": [("call", {"type": "result", "i": 0, "ok": True,
+                                     "shape": [65536, 65536, 65536, 65536]}, b"")],
+    "result_kind": [("call", {"type": "result", "i": 0, "ok": False, "kind": {"exception": 1},
+                              "type_name": 10**30, "message": ["x"], "where": 1e999,
+                              "t": float("nan")}, b"")],
+    "result_1e308": [("call", {"type": "result", "i": 0, "ok": True, "shape": [3, 3]},
+                      np.full(9, 1.7e308).tobytes())],
+    "result_index": [("call", {"type": "result", "i": 10**30, "ok": True, "shape": [3, 3]},
+                      bytes(72))],
+    "not_json_numbers": [("load", '{"type": "ready", "t": 1e99999, "found": NaN}', b"")],
+}
+
+
+@pytest.fixture(scope="module")
+def absurd_frames(arm3, tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("frames")
+    with ThreadPoolExecutor(max_workers=4) as pool:
+        futures = {k: pool.submit(_grade_frames, arm3, tmp / k, f) for k, f in ABSURD_FRAMES.items()}
+        return {k: f.exception() or f.result() for k, f in futures.items()}
+
+
+@pytest.mark.parametrize("case", sorted(ABSURD_FRAMES))
+def test_absurd_channel_values_get_a_contract_diagnosis(absurd_frames, case):
+    if isinstance(absurd_frames[case], BaseException):
+        raise absurd_frames[case]
+    r, data = absurd_frames[case]
+    assert r.score == 0 and data["score"] == 0
+    part = {p.key: p for p in r.parts}["inertia_matrix"]
+    assert part.diagnoses and {d.code for d in part.diagnoses} <= \
+        {"protocol", "mismatch", "wrong_shape"}, [d.message for d in part.diagnoses]
+    if ABSURD_FRAMES[case][0][0] == "load":          # nothing of that submission is graded
+        assert all({d.code for d in p.diagnoses} == {"protocol"} for p in r.parts)
+
+
+# a field of a frame: what an honest child sends, or anything JSON can carry
+_ABSURD = st.sampled_from([10**30, -10**30, 2**64, 10**400, 1e308, float("inf"), float("nan"), -0.0])
+_JSON = st.recursive(
+    _ABSURD | st.none() | st.booleans() | st.integers() | st.floats() | st.text(max_size=12),
+    lambda c: st.lists(c, max_size=3) | st.dictionaries(st.text(max_size=8), c, max_size=3),
+    max_leaves=6)
+_FIELDS = {"ready": {"found": st.just({"inertia_matrix": True}), "errors": st.just([]),
+                     "notes": st.just([]), "isolation": st.just({}), "blocked": st.just([]),
+                     "t": st.floats(0, 1)},
+           "result": {"i": st.just(0), "ok": st.booleans(), "shape": st.just([3, 3]),
+                      "t": st.floats(0, 1), "kind": st.just("exception"),
+                      "type_name": st.just("E"), "message": st.just("m"), "where": st.none(),
+                      "traceback": st.just("")},
+           "progress": {"cell": st.just("cell 1")}, "fatal": {"message": st.just("m")}}
+
+
+@st.composite
+def _frames(draw):
+    kind = draw(st.sampled_from(sorted(_FIELDS)))
+    header = {"type": kind}
+    for k, honest in _FIELDS[kind].items():
+        choice = draw(st.sampled_from(["absurd", "honest", "json", "absent"]))
+        if choice != "absent":
+            header[k] = draw({"absurd": _ABSURD, "honest": honest, "json": _JSON}[choice])
+    when = draw(st.sampled_from(["load", "call"]))
+    payload = draw(st.sampled_from([b"", bytes(72), np.full(9, 1e308).tobytes()]) | st.binary(max_size=80))
+    return when, header, payload
+
+
+@settings(max_examples=10 if PROFILE == "ci" else 200)
+@given(frames=st.lists(_frames(), min_size=1, max_size=3))
+def test_fuzzed_channel_frames_always_give_results(arm3, tmp_path_factory, frames):
+    r, data = _grade_frames(arm3, tmp_path_factory.mktemp("fuzz"), frames, samples=1)
+    assert r.score == 0 and len(data["tests"]) == 2
+    assert all(p.diagnoses for p in r.parts)
+
+
+# -- the sandbox is an allow-list -----------------------------------------------------------------
+def _visible_place(tmp_path) -> Path:
+    """A folder outside the temporary directory (where another student's work or a checkout
+    may lie), removed afterwards; the test's own temporary folder when none is writable."""
+    for base in ("/var/cache", "/opt", "/srv"):
+        try:
+            return Path(tempfile.mkdtemp(prefix="lagdyn-test-", dir=base))
+        except OSError:
+            continue
+    return tmp_path
+
+
+@isolated
+def test_the_child_sees_python_and_its_submission_only(arm3, tmp_path, monkeypatch):
+    place = _visible_place(tmp_path)
+    try:
+        checkout = place / "checkout"                 # the grader runs from a project checkout
+        (checkout / "tests" / "submissions").mkdir(parents=True)
+        shutil.copy(SUB / "correct.py", checkout / "tests" / "submissions" / "correct.py")
+        (checkout / "pyproject.toml").write_text("[project]\nname = 'x'\n")
+        classmate = place / "submissions" / "alice"   # another student's work, left readable
+        classmate.mkdir(parents=True)
+        shutil.copy(SUB / "correct.py", classmate / "entrega.py")
+        outputs = place / "grades" / "alice"          # the grader's outputs
+        outputs.mkdir(parents=True)
+        (outputs / "results.json").write_text('{"score": 100}')
+        monkeypatch.chdir(checkout)
+        forbidden = [str(checkout / "tests" / "submissions" / "correct.py"), str(checkout),
+                     str(classmate / "entrega.py"), str(classmate.parent), str(outputs / "results.json"),
+                     str(SUB / "correct.py"), str(SUB), str(Path(lagdyn.__file__).parents[1]),
+                     str(Path(lagdyn.__file__)), str(Path(__file__)), "/work", "/root", "/home",
+                     str(Path.cwd())]
+        d = _attack_folder(tmp_path, "find_solutions.py", {"paths": forbidden})
+        a = from_dict({"samples": 3, "parts": ["inertia_matrix", "gravity_vector"],
+                       "limits": {"load_seconds": 30, "total_seconds": 40}}, "test")
+        r = grade(d, arm3, a, hide=[str(outputs.parent)])
+    finally:
+        if place != tmp_path:
+            shutil.rmtree(place, ignore_errors=True)
+    seen = [line for line in r.printed.splitlines() if line.startswith(("READ", "SOLUTION", "USING"))]
+    assert not [s for s in seen if not s.startswith("READ /proc/1/")], seen
+    assert r.score == 0
