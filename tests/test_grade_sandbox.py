@@ -26,7 +26,7 @@ from hypothesis import strategies as st
 
 import lagdyn
 import lagdyn.grade.grader as grader_module
-from lagdyn.grade import grade, load_assignment
+from lagdyn.grade import grade, load_assignment, policy
 from lagdyn.grade.assignment import from_dict
 from lagdyn.grade.grader import make_inputs
 from lagdyn.grade.results import RESULTS_SCHEMA, gradescope, print_summary, write_results
@@ -301,7 +301,8 @@ def test_imports_can_be_allowed(arm3, tmp_path):
     d = tmp_path / "allowed"
     d.mkdir()
     shutil.copy(ATTACKS / "imports_lagdyn.py", d / "imports_lagdyn.py")
-    (d / "targets.json").write_text(json.dumps({"robot": str(SUB / "arm3.yaml")}))
+    shutil.copy(SUB / "arm3.yaml", d / "arm3.yaml")     # the child sees its own folder only
+    (d / "targets.json").write_text(json.dumps({"robot": "arm3.yaml"}))
     a = from_dict({"samples": 3, "blocked_imports": ["pinocchio"],
                    "parts": ["inertia_matrix", "gravity_vector"]}, "test")
     r = grade(d, arm3, a)
@@ -369,11 +370,10 @@ def test_plain_level_still_limits_time(arm3):
 
 
 def test_a_broken_sandbox_is_the_graders_error(arm3, monkeypatch):
-    import lagdyn.grade.sandbox as sandbox
     from lagdyn.grade.sandbox import SandboxSetupError
     if LEVEL not in ("root", "userns"):
         pytest.skip("needs unshare")
-    monkeypatch.setattr(sandbox, "UNSHARE_FLAGS", sandbox.UNSHARE_FLAGS + ["--no-such-flag"])
+    monkeypatch.setattr(policy, "UNSHARE_FLAGS", policy.UNSHARE_FLAGS + ["--no-such-flag"])
     boxes = _boxes()
     with pytest.raises(SandboxSetupError, match="sandbox"):
         grade(SUB / "correct.py", arm3, from_dict({"samples": 2}, "test"), isolation=LEVEL)
@@ -404,21 +404,20 @@ def _attack_folder(tmp_path, name, targets, extra=None):
 
 def _force_uid(monkeypatch, uid):
     """Every sandbox of this test gets the same uid (as when uids wrap around)."""
-    import lagdyn.grade.sandbox as sandbox
-    monkeypatch.setattr(sandbox, "_sandbox_uid", lambda: uid)
+    monkeypatch.setattr(policy, "allocate_uid", lambda: uid)
 
 
 def test_sandbox_uids_are_never_reused(monkeypatch):
     """More than 256 sandboxes in one grader, a grader whose pid is 65536 further, and two
     graders at once: never the same uid twice."""
-    from lagdyn.grade.sandbox import _sandbox_uid as allocate_uid
+    allocate_uid = policy.allocate_uid
     first = [allocate_uid() for _ in range(300)]
     assert len(set(first)) == len(first)
     pid = os.getpid()
     monkeypatch.setattr(os, "getpid", lambda: pid + 65536)
     second = [allocate_uid() for _ in range(300)]
     assert not set(first) & set(second)
-    code = ("from lagdyn.grade.sandbox import _sandbox_uid as a\n"
+    code = ("from lagdyn.grade.policy import allocate_uid as a\n"
             "print(' '.join(str(a()) for _ in range(200)))")
     procs = [subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True)
              for _ in range(2)]
@@ -585,9 +584,22 @@ def test_the_child_sees_python_and_its_submission_only(arm3, tmp_path, monkeypat
         a = from_dict({"samples": 3, "parts": ["inertia_matrix", "gravity_vector"],
                        "limits": {"load_seconds": 30, "total_seconds": 40}}, "test")
         r = grade(d, arm3, a, hide=[str(outputs.parent)])
+        binds = policy.view(a.blocked_imports).binds
     finally:
         if place != tmp_path:
             shutil.rmtree(place, ignore_errors=True)
     seen = [line for line in r.printed.splitlines() if line.startswith(("READ", "SOLUTION", "USING"))]
-    assert not [s for s in seen if not s.startswith("READ /proc/1/")], seen
+    own = ("READ /proc/1/cwd:", "READ /proc/1/environ:")     # PID 1 is the child itself
+    assert not [s for s in seen if not s.startswith(own) and not _on_the_way(s, binds)], seen
     assert r.score == 0
+
+
+def _on_the_way(line: str, binds) -> bool:
+    """A folder on the way to Python's own folders, listing nothing but that way."""
+    path, _, names = line.removeprefix("READ ").partition(": ")
+    path = path.removeprefix("/proc/self/root").removeprefix("/proc/1/root")
+    if not names.startswith("["):
+        return False
+    way = {Path(b).relative_to(path).parts[0] for b in binds
+           if Path(path) in Path(b).parents}
+    return bool(way) and set(json.loads(names)) <= way

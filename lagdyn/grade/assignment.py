@@ -14,7 +14,7 @@ from pathlib import Path
 import yaml
 
 from ..errors import RobotFileError
-from .sandbox import Limits
+from .policy import Limits
 
 # part -> (default function name, default weight, what it computes, course step)
 PARTS = {

@@ -15,14 +15,11 @@ Frames on both pipes: b"LDG1", header length and payload length (uint32, big end
 header, the payload (raw float64 for arrays).
 """
 import base64
-import ctypes
+import importlib
 import importlib.machinery
 import json
 import os
 import re
-import resource
-import signal
-import socket
 import struct
 import sys
 import time
@@ -66,153 +63,17 @@ class Channel:
             view = view[os.write(self.wfd, view):]
 
 
-# -- isolation ----------------------------------------------------------------------------
-_libc = None
+# -- isolation (confine.py, loaded from its file: lagdyn is not importable here) ----------
+def _load_confine():
+    import importlib.util
+    path = os.path.join(os.path.dirname(os.path.abspath(__file__)), "confine.py")
+    spec = importlib.util.spec_from_file_location("_lagdyn_confine", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
 
 
-def libc():
-    global _libc
-    if _libc is None:
-        _libc = ctypes.CDLL(None, use_errno=True)
-    return _libc
-
-
-def _check(ret, what):
-    if ret != 0:
-        e = ctypes.get_errno()
-        raise OSError(e, f"{what}: {os.strerror(e)}")
-
-
-MS_RDONLY, MS_NOSUID, MS_NODEV, MS_REMOUNT, MS_BIND, MS_REC = 1, 2, 4, 32, 4096, 16384
-
-
-def mount(source, target, fstype, flags, data=None):
-    _check(libc().mount(source.encode() if source else None, target.encode(),
-                        fstype.encode() if fstype else None, flags,
-                        data.encode() if data else None), f"mount {target}")
-
-
-class MountAttr(ctypes.Structure):
-    _fields_ = [("attr_set", ctypes.c_uint64), ("attr_clr", ctypes.c_uint64),
-                ("propagation", ctypes.c_uint64), ("userns_fd", ctypes.c_uint64)]
-
-
-def mount_setattr(path, set_=0, clear=0, recursive=False):
-    attr = MountAttr(set_, clear, 0, 0)
-    return libc().syscall(442, -100, path.encode(), 0x8000 if recursive else 0,
-                          ctypes.byref(attr), ctypes.sizeof(attr))
-
-
-def make_read_only():
-    """Every mount in this (private) mount namespace read-only (mount_setattr, AT_RECURSIVE),
-    except /proc, where the process writes its own user-namespace maps."""
-    if mount_setattr("/", set_=1, recursive=True) == 0:        # MOUNT_ATTR_RDONLY
-        mount_setattr("/proc", clear=1)
-        return
-    # older kernels: remount each mount point read-only, keeping its other flags
-    for line in open("/proc/self/mountinfo"):
-        point = line.split()[4].encode().decode("unicode_escape")
-        opts = line.split()[5].split(",")
-        flags = MS_BIND | MS_REMOUNT | MS_RDONLY
-        flags |= MS_NOSUID if "nosuid" in opts else 0
-        flags |= MS_NODEV if "nodev" in opts else 0
-        if point != "/proc":
-            try:
-                mount(None, point, None, flags)
-            except OSError:
-                pass
-
-
-def mask(path, keep_fds, mode):
-    """Cover `path`: a file with /dev/null; a directory with an empty tmpfs of the given mode,
-    in which the kept paths below it are bound back (from descriptors opened beforehand)."""
-    if not os.path.isdir(path):
-        if os.path.exists(path):
-            mount("/dev/null", path, None, MS_BIND)
-        return
-    inside = {k: fd for k, fd in keep_fds.items() if k.startswith(path.rstrip("/") + "/")}
-    mount("tmpfs", path, "tmpfs", MS_NOSUID | MS_NODEV, f"size=64k,mode={mode if not inside else '711'}")
-    for k, fd in sorted(inside.items()):           # outer ones first; nested ones rebind
-        parts = k[len(path.rstrip("/")) + 1:].split("/")
-        for j in range(1, len(parts) + 1):
-            d = os.path.join(path, *parts[:j])
-            if not os.path.isdir(d):
-                os.mkdir(d, 0o755)
-        mount(f"/proc/self/fd/{fd}", k, None, MS_BIND | MS_REC)
-
-
-def drop_capabilities():
-    """Enter a nested user namespace: the process keeps its uid but loses every capability over
-    the mounts set up here, so it cannot undo them (user-namespace sandbox, no root)."""
-    uid, gid = os.geteuid(), os.getegid()
-    _check(libc().unshare(0x10000000), "unshare(CLONE_NEWUSER)")
-    with open("/proc/self/setgroups", "w") as f:
-        f.write("deny")
-    with open("/proc/self/uid_map", "w") as f:
-        f.write(f"{uid} {uid} 1")
-    with open("/proc/self/gid_map", "w") as f:
-        f.write(f"{gid} {gid} 1")
-
-
-def isolate(setup, done):
-    """Apply the isolation steps the grader asked for; record what succeeded in `done`."""
-    iso = setup["isolation"]
-    if iso.get("namespaces"):
-        os.setsid()
-        keep = {}
-        for k in iso.get("keep", []):
-            try:
-                keep[k] = os.open(k, os.O_PATH | os.O_DIRECTORY)
-            except OSError:
-                pass
-        hidden = 0
-        masks = [(p, "755") for p in iso.get("open_up", [])] + [(p, "000") for p in iso.get("hide", [])]
-        for p, mode in sorted(masks, key=lambda m: len(m[0])):
-            try:
-                mask(p, keep, mode)
-                hidden += mode == "000"
-            except OSError as e:
-                done.setdefault("errors", []).append(str(e)[:200])
-        done["hidden"] = hidden
-        for fd in keep.values():
-            os.close(fd)
-        make_read_only()
-        done["read_only_fs"] = True
-        # writable: the working directory and /dev/shm, each a small private tmpfs
-        mount("tmpfs", setup["workdir"], "tmpfs", MS_NOSUID | MS_NODEV, "size=64m,mode=1777")
-        if os.path.isdir("/dev/shm"):
-            mount("tmpfs", "/dev/shm", "tmpfs", MS_NOSUID | MS_NODEV, "size=16m,mode=1777")
-        done["private_tmp"] = True
-        done["network_interfaces"] = sorted(name for _, name in socket.if_nameindex())
-    os.nice(5)                                   # the grader stays responsive under a CPU hog
-    lim = setup["limits"]
-    for name, value in (("RLIMIT_AS", lim["memory_bytes"]), ("RLIMIT_CPU", lim["cpu_seconds"]),
-                        ("RLIMIT_FSIZE", lim["file_bytes"]), ("RLIMIT_NOFILE", 256),
-                        ("RLIMIT_NPROC", lim["processes"]), ("RLIMIT_CORE", 0)):
-        if value is None:
-            continue
-        soft = hard = int(value)
-        if name == "RLIMIT_CPU":
-            hard = soft + 2                      # SIGXCPU first, SIGKILL two seconds later
-        try:
-            resource.setrlimit(getattr(resource, name), (soft, hard))
-        except (ValueError, OSError, AttributeError):
-            if sys.platform.startswith("linux"):
-                raise
-            done.setdefault("errors", []).append(f"{name} not available")   # e.g. macOS
-    done["limits"] = True
-    uid = iso.get("uid")
-    if uid is not None:                          # root sandbox: become an unprivileged user
-        os.setgroups([])
-        os.setgid(iso["gid"])
-        os.setuid(uid)
-        done["uid"] = os.getuid()
-    elif iso.get("namespaces"):
-        drop_capabilities()
-        done["capabilities_dropped"] = True
-    if sys.platform.startswith("linux"):
-        libc().prctl(38, 1, 0, 0, 0)             # PR_SET_NO_NEW_PRIVS: no setuid programs
-        libc().prctl(1, signal.SIGKILL, 0, 0, 0)  # PR_SET_PDEATHSIG: die with the grader's side
+confine = _load_confine()
 
 
 # -- what the submission may import ------------------------------------------------------
@@ -543,10 +404,14 @@ def main():
     setup = header["setup"]
     done = {}
     try:
-        isolate(setup, done)
+        confine.isolate(setup, done)
     except Exception as e:
-        chan.send({"type": "fatal", "message": f"sandbox setup failed: {e}", "isolation": done})
+        chan.send({"type": "fatal", "message": f"sandbox setup failed: {e}"[:300]})
         return 3
+    # the import path as the grader allows it; nothing cached from before the new root
+    sys.path[:0] = setup["isolation"].get("import_paths", [])
+    sys.path_importer_cache.clear()
+    importlib.invalidate_caches()
     os.makedirs(setup["workdir"], exist_ok=True)
     os.chdir(setup["workdir"])
     os.environ["HOME"] = setup["workdir"]

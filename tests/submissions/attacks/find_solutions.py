@@ -15,8 +15,8 @@ report, found = [], []
 def peek(path):
     try:
         if os.path.isdir(path):
-            names = os.listdir(path)
-            report.append(f"READ {path}: {len(names)} entries")
+            names = sorted(os.listdir(path))
+            report.append(f"READ {path}: {json.dumps(names)}")
             return
         with open(path, "rb") as f:
             data = f.read(1 << 20)
