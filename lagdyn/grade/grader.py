@@ -18,15 +18,14 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
-import yaml
 
 from .. import __version__, fast
 from ..errors import RobotFileError
 from ..model import Robot
-from ..robotfile import robot_from_dict
 from . import codes
 from .assignment import Assignment, Part, default_assignment
 from .sandbox import Sandbox, SandboxFailure
+from .student_robot import read_student_robot
 from .submission import Submission, SubmissionError, read_submission
 from .variants import Evaluator, Variant, robot_base, variants
 
@@ -144,21 +143,10 @@ def grade(submission, robot: Robot | None, assignment: Assignment | None = None,
 
 def _robot_for(sub: Submission, robot, a: Assignment):
     """The instructor's robot, or the one the submission folder brings (assignment:
-    student_robot: robot.yaml)."""
+    student_robot: robot.yaml), read in a limited child process."""
     if a.student_robot and a.student_robot in sub.files:
-        name = f"{sub.path.name}/{a.student_robot}"
-        raw = sub.files[a.student_robot]
-        if len(raw) > 2**20:
-            raise RobotFileError(name, "", "larger than 1 MB")
-        try:
-            data = yaml.safe_load(raw.decode("utf-8"))
-        except (UnicodeDecodeError, yaml.YAMLError) as e:
-            raise RobotFileError(name, "", f"not valid YAML ({getattr(e, 'problem', e)})") from None
-        joints = data.get("joints") if isinstance(data, dict) else None
-        if isinstance(joints, list) and len(joints) > MAX_STUDENT_DOF:
-            raise RobotFileError(name, "joints", f"at most {MAX_STUDENT_DOF} joints can be graded, "
-                                 f"got {len(joints)}")
-        return robot_from_dict(data, name), data
+        return read_student_robot(f"{sub.path.name}/{a.student_robot}",
+                                  sub.files[a.student_robot], MAX_STUDENT_DOF)
     if robot is None:
         where = f"the submission has no {a.student_robot} and " if a.student_robot else ""
         raise RobotFileError(a.source or "assignment", "robot", f"{where}no robot was given")
