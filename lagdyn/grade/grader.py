@@ -2,98 +2,41 @@
 
 1. Draw hidden samples (q, q̇, q̈, τ) per part from the seed, in the grader.
 2. Compute the reference with lagdyn (the fast path) — it never leaves this process.
-3. Send only the inputs to the sandboxed child and read its answers back as float64 arrays.
-4. Score each part: the fraction of samples within tolerance, times the part's weight.
-5. Diagnose the failures: structural problems (exceptions, shapes, NaN, time, memory) first,
-   then the mistaken model (`variants`) that reproduces the student's numbers.
-
-A sample passes when max|y − r| ≤ atol + rtol · s, with s = max(max|r|, median over the part's
-samples of max|r|), so a sample where the reference is nearly zero is not judged on rounding.
+3. Send only the inputs to the sandboxed child (`session.py`, `sandbox.py`) and read its
+   answers back as float64 arrays.
+4. Score each part (`scoring.py`): the fraction of samples within tolerance, times the part's
+   weight.
+5. Diagnose the failures (`diagnosis.py`): structural problems (exceptions, shapes, NaN, time,
+   memory) first, then the mistaken model (`variants.py`) that reproduces the student's numbers.
 """
 from __future__ import annotations
 
 import hashlib
 import os
 import time
-from dataclasses import dataclass, field
 
 import numpy as np
 
 from .. import __version__, fast
 from ..errors import RobotFileError
 from ..model import Robot
-from . import codes
 from .assignment import Assignment, Part, default_assignment
-from .sandbox import Sandbox, SandboxFailure
+from .diagnosis import STRUCTURAL, point_to_the_pieces
+from .grades import Diagnosis, PartResult, Report
+from .scoring import PART_ARGS, conform, expected_shape, score_part
+from .session import Session
 from .student_robot import read_student_robot
 from .submission import Submission, SubmissionError, read_submission
 from .variants import Evaluator, Variant, robot_base, variants
 
-PART_ARGS = {"inertia_matrix": ("q",), "coriolis": ("q", "qd"), "gravity_vector": ("q",),
-             "inverse_dynamics": ("q", "qd", "qdd"), "forward_dynamics": ("q", "qd", "tau"),
-             "euler_step": ("q", "qd", "tau")}
+__all__ = ["Diagnosis", "PART_ARGS", "PartResult", "Report", "STRUCTURAL", "conform",
+           "expected_shape", "grade", "grading_key", "make_inputs", "robot_fingerprint",
+           "score_part"]
+
 PART_INDEX = {k: i for i, k in enumerate(PART_ARGS)}
 MAX_STUDENT_DOF = 12
-STRUCTURAL = ("missing_function", "blocked_import", "exception", "timeout", "memory", "crash",
-              "protocol", "wrong_type", "wrong_shape", "nan")
 
 
-@dataclass
-class Diagnosis:
-    part: str
-    code: str
-    message: str
-    step: str = ""
-
-
-@dataclass
-class PartResult:
-    key: str
-    name: str
-    weight: float
-    score: float
-    passed: int
-    total: int
-    function: str | None
-    diagnoses: list[Diagnosis] = field(default_factory=list)
-    worst: dict | None = None
-    seconds: float = 0.0
-
-
-@dataclass
-class Report:
-    title: str
-    submission: str
-    entry: str
-    kind: str
-    sha256: str
-    robot: str
-    grading_key: str
-    parts: list[PartResult]
-    load_errors: list[dict] = field(default_factory=list)
-    notes: list[str] = field(default_factory=list)
-    printed: str = ""
-    isolation: dict = field(default_factory=dict)
-    execution_time: float = 0.0
-    seed: int | None = None
-    messages: list[str] = field(default_factory=list)
-    visibility: str = "visible"
-    show_expected: bool = True
-
-    @property
-    def score(self) -> float:
-        return sum(p.score for p in self.parts)
-
-    @property
-    def max_score(self) -> float:
-        return sum(p.weight for p in self.parts)
-
-    @property
-    def diagnoses(self) -> list[Diagnosis]:
-        return [d for p in self.parts for d in p.diagnoses]
-
-
-# -- entry point ---------------------------------------------------------------------------
 def grade(submission, robot: Robot | None, assignment: Assignment | None = None, *,
           isolation: str = "auto", seed: int | None = None, hide=()) -> Report:
     """Grade the .py/.ipynb file or folder `submission` against `robot`'s model."""
@@ -106,39 +49,49 @@ def grade(submission, robot: Robot | None, assignment: Assignment | None = None,
         robot, robot_data = _robot_for(sub, robot, a)
     except (SubmissionError, RobotFileError) as e:
         return _unreadable(str(submission), robot, a, str(e), t0)
-    key = grading_key(sub.sha256, a, robot)
-    parts = []
-    messages = [f"left out {len(sub.skipped)} link(s) or special file(s): {', '.join(sub.skipped[:5])}"] \
-        if sub.skipped else []
-    session = _Session(sub, a, hide, isolation, t0 + a.limits.total_seconds)
-    cache = []
-
-    def catalogue():
-        if not cache:
-            cache.append(variants(robot, robot_data))
-        return cache[0]
-
+    session = Session(sub, a, hide, isolation, t0 + a.limits.total_seconds)
+    catalogue = _Catalogue(robot, robot_data)
     try:
-        for part in a.parts:
-            inputs = make_inputs(robot, part, seed)
-            ev = Evaluator(part.key, inputs)
-            ref = Variant(robot_base(robot), (), "reference")
-            expected = ev.value(ref)
-            t_part = time.monotonic()
-            results, failure, fn = session.run(part, robot, inputs)
-            pr = score_part(part, robot, inputs, ev, expected, results, failure, fn,
-                            catalogue, session, a.show_expected)
-            pr.seconds = time.monotonic() - t_part
-            parts.append(pr)
+        parts = [_grade_part(part, robot, seed, session, catalogue, a) for part in a.parts]
     finally:
         session.close()
-    _point_to_the_pieces(parts)
+    point_to_the_pieces(parts)
+    skipped = [f"left out {len(sub.skipped)} link(s) or special file(s): "
+               f"{', '.join(sub.skipped[:5])}"] if sub.skipped else []
     return Report(title=a.title, submission=str(submission), entry=sub.entry, kind=sub.kind,
-                  sha256=sub.sha256, robot=robot.name, grading_key=key, parts=parts,
-                  load_errors=session.load_errors, notes=session.notes, printed=session.printed,
-                  isolation=session.isolation, execution_time=time.monotonic() - t0,
-                  seed=seed if a.record_seed else None, messages=messages + session.messages,
-                  visibility=a.visibility, show_expected=a.show_expected)
+                  sha256=sub.sha256, robot=robot.name, grading_key=grading_key(sub.sha256, a, robot),
+                  parts=parts, load_errors=session.load_errors, notes=session.notes,
+                  printed=session.printed, isolation=session.isolation,
+                  execution_time=time.monotonic() - t0, seed=seed if a.record_seed else None,
+                  messages=skipped + session.messages, visibility=a.visibility,
+                  show_expected=a.show_expected)
+
+
+def _grade_part(part: Part, robot: Robot, seed: int, session: Session, catalogue, a) -> PartResult:
+    inputs = make_inputs(robot, part, seed)
+    ev = Evaluator(part.key, inputs)
+    expected = ev.value(Variant(robot_base(robot), (), "reference"))
+    t0 = time.monotonic()
+    results, failure, fn = session.run(part, robot, inputs)
+    pr = score_part(part, robot, inputs, ev, expected, results, failure, fn, catalogue,
+                    session.load_errors, a.show_expected)
+    pr.seconds = time.monotonic() - t0
+    return pr
+
+
+class _Catalogue:
+    """The robot's mistaken models, built when a part first needs them (once per grade)."""
+
+    def __init__(self, robot, data):
+        self.robot, self.data, self.models = robot, data, None
+
+    def __call__(self):
+        if self.models is None:
+            try:
+                self.models = variants(self.robot, self.data)
+            except Exception:            # a robot whose variants cannot be built: no guesses
+                self.models = []
+        return self.models
 
 
 def _robot_for(sub: Submission, robot, a: Assignment):
@@ -183,315 +136,6 @@ def make_inputs(robot: Robot, part: Part, seed: int) -> dict:
     if part.key in ("forward_dynamics", "euler_step"):
         x["tau"] = fast.inverse_dynamics(robot, q, x["qd"], x["qdd"])
     return x
-
-
-# -- the sandbox, started once and restarted after a fatal failure ----------------------------
-class _Session:
-    def __init__(self, sub: Submission, a: Assignment, hide, isolation, deadline):
-        self.sub, self.a, self.hide, self.level, self.deadline = sub, a, hide, isolation, deadline
-        self.sb: Sandbox | None = None
-        self.fatal: SandboxFailure | None = None
-        self.ready = None
-        self.load_errors, self.notes, self.messages = [], [], []
-        self.printed = ""
-        self.isolation = {}
-        self.starts = 0
-
-    def _start(self) -> Sandbox:
-        if self.fatal is not None:
-            raise self.fatal
-        if self.sb is None and time.monotonic() >= self.deadline:
-            raise SandboxFailure("timeout", "the time limit for the whole submission was reached "
-                                 "before this part: it was not run")
-        if self.sb is None:
-            sb = Sandbox(self.sub.cells, self.sub.files, self.sub.entry, self.sub.kind,
-                         self.a.functions(), self.a.limits, self.a.blocked_imports, self.hide,
-                         self.level, self.deadline)
-            self.starts += 1
-            try:
-                ready = sb.start()
-            except SandboxFailure as f:
-                self._finish(sb)
-                self.fatal = f
-                raise
-            except BaseException:            # SandboxSetupError, KeyboardInterrupt: no leftovers
-                self._finish(sb)
-                raise
-            if self.ready is None:
-                self.ready = ready
-                self.load_errors, self.notes = ready.errors, ready.notes
-                self.isolation = ready.isolation
-                self.messages += [f"sandbox: {e}" for e in ready.isolation.get("errors", [])]
-            self.sb = sb
-        return self.sb
-
-    def run(self, part: Part, robot: Robot, inputs: dict):
-        """(results, failure, function used) for one part."""
-        try:
-            sb = self._start()
-        except SandboxFailure as f:
-            return [], f, None
-        fn = next((f for f in part.functions if self.ready.found.get(f)), None)
-        if fn is None:
-            return [], None, None
-        arrays = [inputs[k] for k in PART_ARGS[part.key]]
-        scalars = [inputs["dt"]] if part.key == "euler_step" else []
-        results = []
-        try:
-            for r in sb.call(fn, arrays, scalars):
-                results.append(r)
-        except SandboxFailure as f:
-            self._finish(sb)
-            self.sb = None
-            if self.starts == 1:
-                self.messages.append(f"{part.name}: {f.message}; the code was started again "
-                                     "for the next part")
-            return results, f, fn
-        return results, None, fn
-
-    def _finish(self, sb: Sandbox):
-        if not self.printed:
-            self.printed = sb.output()
-        if not self.isolation:
-            self.isolation = {"level": sb.level}
-        sb.close()
-        sb.cleanup()
-
-    def close(self):
-        if self.sb is not None:
-            self._finish(self.sb)
-            self.sb = None
-
-
-# -- scoring and diagnosis ------------------------------------------------------------------
-def expected_shape(part: Part, n: int) -> tuple:
-    return {"inertia_matrix": (n, n), "euler_step": (2, n)}.get(part.key, (n,))
-
-
-def shape_words(part: Part, n: int) -> str:
-    return {"inertia_matrix": f"a {n}×{n} matrix",
-            "euler_step": f"a pair (q_next, qd_next) of {n} values each"}.get(
-        part.key, f"a vector of {n} values")
-
-
-def conform(y: np.ndarray, shape: tuple, flat: bool = False) -> np.ndarray | None:
-    """y reshaped to `shape` when it only differs by axes of length 1 ((n, 1) for (n,), a SymPy
-    column) or, with flat=True (the Euler step), is the 2n values q_next, qd_next in a row."""
-    if y.shape == shape:
-        return y
-    if y.size != int(np.prod(shape)):
-        return None
-    squeezed = tuple(d for d in y.shape if d != 1)
-    if squeezed == tuple(d for d in shape if d != 1) or (flat and y.ndim == 1):
-        return y.reshape(shape)
-    return None
-
-
-def _tolerances(expected: np.ndarray, part: Part):
-    mags = np.abs(expected.reshape(len(expected), -1)).max(axis=1)
-    typical = float(np.median(mags)) if len(mags) else 0.0
-    scale = np.maximum(mags, typical)
-    return scale, part.atol + part.rtol * scale
-
-
-def _err(y, r):
-    return float(np.max(np.abs(y - r))) if y.size else 0.0
-
-
-def _collect(part, robot, inputs, results, failure, fn):
-    """Student values per sample (None where not usable) and the structural problems."""
-    n, B = robot.dof, part.samples
-    shape = expected_shape(part, n)
-    got: list = [None] * B
-    problems: dict[str, list] = {}
-
-    def problem(code, s, message):
-        problems.setdefault(code, []).append((s, message))
-
-    for r in results:
-        if not r.ok:
-            where = f" ({r.where})" if r.where else ""
-            problem(r.kind, r.index, f"{r.message}{where}")
-            continue
-        y = r.value
-        if part.key == "coriolis" and fn == part.matrix_function:
-            y2 = conform(y, (n, n))
-            if y2 is None:
-                problem("wrong_shape", r.index, f"{fn} returned shape {tuple(y.shape)}, "
-                        f"expected a {n}×{n} matrix")
-                continue
-            with np.errstate(all="ignore"):
-                y = y2 @ inputs["qd"][r.index]
-        y2 = conform(y, shape, flat=part.key == "euler_step")
-        if y2 is None:
-            problem("wrong_shape", r.index, f"returned shape {tuple(y.shape)}, expected "
-                    f"{shape_words(part, n)} (shape {shape})")
-        elif not np.all(np.isfinite(y2)):
-            problem("nan", r.index, f"{int(np.sum(~np.isfinite(y2)))} of {y2.size} values are NaN or infinite")
-        else:
-            got[r.index] = y2
-    if failure is not None:
-        for s in range(len(results), B):
-            problem(failure.code, s, failure.message)
-    return got, problems
-
-
-def score_part(part: Part, robot: Robot, inputs, ev: Evaluator, expected, results, failure,
-               fn, catalogue, session, show_expected) -> PartResult:
-    n, B = robot.dof, part.samples
-    pr = PartResult(key=part.key, name=part.name, weight=part.weight, score=0.0, passed=0,
-                    total=B, function=fn)
-    if fn is None and failure is None:
-        names = " or ".join(f"`{f}`" for f in part.functions)
-        msg = f"No function {names} is defined"
-        if session.load_errors:
-            e = session.load_errors[0]
-            msg += (f"; the code stopped with {e['type']}: {e['message']}"
-                    f"{' (' + e['where'] + ')' if e.get('where') else ''} before defining it")
-        pr.diagnoses.append(Diagnosis(part.key, "missing_function", msg, "contract"))
-        return pr
-    got, problems = _collect(part, robot, inputs, results, failure, fn)
-    scale, tol = _tolerances(expected, part)
-    ratio = np.full(B, np.inf)
-    for s, y in enumerate(got):
-        if y is not None:
-            ratio[s] = _err(y, expected[s]) / tol[s]
-    passed = ratio <= 1.0
-    pr.passed = int(passed.sum())
-    pr.score = part.weight * pr.passed / B
-
-    for code in STRUCTURAL:
-        if code in problems:
-            items = problems[code]
-            s, msg = items[0]
-            count = f" ({len(items)} of {B} samples)" if len(items) > 1 else ""
-            msg = msg if msg.endswith((".", ")", "!", "?")) else msg + "."
-            pr.diagnoses.append(Diagnosis(part.key, code, f"{codes.title(code)}{count}: {msg}"
-                                          + _advice_suffix(code, part, n), codes.step(code)))
-    if part.key == "inertia_matrix":
-        asym = [s for s, y in enumerate(got) if y is not None and
-                _err(y, y.T) > tol[s]]
-        if asym:
-            s = asym[0]
-            pr.diagnoses.append(Diagnosis(part.key, "not_symmetric",
-                                          f"{codes.title('not_symmetric')} in {len(asym)} of {B} "
-                                          f"samples (max |M − Mᵀ| = {_err(got[s], got[s].T):.3g}). "
-                                          + codes.advice("not_symmetric"), "L6"))
-    failing = [s for s in range(B) if got[s] is not None and not passed[s]]
-    if failing:
-        found = _explain(part, robot, ev, expected, got, failing, scale, tol, catalogue())
-        if part.key == "inertia_matrix" and asym:       # not_symmetric says it already
-            found = [d for d in found if d.code != "mismatch"]
-        pr.diagnoses += found
-    pr.worst = _worst(part, inputs, expected, got, ratio, failing, problems, show_expected)
-    return pr
-
-
-def _point_to_the_pieces(parts):
-    """τ, q̈ and the Euler step are built from M, C and G: when they match no known mistake,
-    say what the parts for M, C and G found."""
-    found = [(p.name, d.code) for p in parts if p.key in ("inertia_matrix", "coriolis", "gravity_vector")
-             for d in p.diagnoses if d.code != "mismatch"]
-    if not found:
-        return
-    hint = " Fix the pieces first: " + "; ".join(f"{name} has {code}" for name, code in found) + "."
-    for p in parts:
-        if p.key in ("inverse_dynamics", "forward_dynamics", "euler_step"):
-            for d in p.diagnoses:
-                if d.code == "mismatch":
-                    d.message += hint
-
-
-def _advice_suffix(code, part, n):
-    text = codes.advice(code, expected=shape_words(part, n))
-    return f" {text[0].upper()}{text[1:]}" if text else ""
-
-
-def _explain(part, robot, ev, expected, got, failing, scale, tol, catalogue) -> list[Diagnosis]:
-    """The mistaken model that reproduces the failing samples, else where the values differ."""
-    numeric = [s for s, y in enumerate(got) if y is not None]
-    best, best_agree = None, -1
-    closest, closest_err = None, np.inf
-    ref_err = float(np.median([_err(got[s], expected[s]) / tol[s] for s in failing]))
-    for v in catalogue:
-        try:
-            val = ev.value(v)
-        except (ValueError, ArithmeticError, np.linalg.LinAlgError):
-            continue                    # this mistaken model cannot be evaluated here
-        if val is None or not np.all(np.isfinite(val[numeric])):
-            continue
-        tol_v = part.atol + part.rtol * np.maximum(scale, np.abs(val.reshape(len(val), -1)).max(axis=1))
-        ok = {s for s in numeric if _err(got[s], val[s]) <= tol_v[s]}
-        if not any(_err(val[s], expected[s]) > tol[s] for s in failing):
-            continue                    # this mistake does not show on these samples
-        covers = sum(s in ok for s in failing)
-        if covers >= 0.9 * len(failing) and len(ok) >= 0.9 * len(numeric) and len(ok) > best_agree:
-            best, best_agree = v, len(ok)
-        med = float(np.median([_err(got[s], val[s]) / tol_v[s] for s in failing]))
-        if med < closest_err:
-            closest, closest_err = v, med
-    B = part.samples
-    if best is not None:
-        out = []
-        for code in best.codes:
-            fmt = {}
-            if code == "dh_convention":
-                std = robot.kind == "dh"
-                fmt = {"convention": "standard DH" if std else "modified DH",
-                       "formula": "Rz(θ_i) Tz(d_i) Tx(a_i) Rx(α_i)" if std else
-                       "Rx(α_{i-1}) Tx(a_{i-1}) Rz(θ_i) Tz(d_i)"}
-            out.append(Diagnosis(part.key, code,
-                                 f"{codes.title(code)}: your values match the model with "
-                                 f"{best.label} ({best_agree} of {B} samples). "
-                                 f"{codes.advice(code, **fmt)}", codes.step(code)))
-        return out
-    where = _localise(part, robot, expected, got, failing, tol)
-    msg = (f"{codes.title('mismatch')} in {len(failing)} of {B} samples{where}. "
-           f"{codes.advice('mismatch')}")
-    if closest is not None and closest_err < ref_err / 100:
-        msg += (f" The nearest known mistake is {closest.label} ({', '.join(closest.codes)}), "
-                "but it does not explain the values fully: maybe two mistakes together.")
-    return [Diagnosis(part.key, "mismatch", msg, "")]
-
-
-def _localise(part, robot, expected, got, failing, tol) -> str:
-    """Which entries differ in most failing samples, named by joint."""
-    bad = np.mean([np.abs(got[s] - expected[s]) > tol[s] for s in failing], axis=0) >= 0.5
-    if not bad.any():
-        return ""
-    idx = np.argwhere(bad)
-    if part.key == "inertia_matrix":
-        names = [f"M[{i + 1},{j + 1}]" for i, j in idx if i <= j]
-    elif part.key == "euler_step":
-        names = [f"{'q' if r == 0 else 'q̇'}{j + 1}(t+Δt)" for r, j in idx]
-    else:
-        names = [f"joint {i[0] + 1}" for i in idx]
-    more = f" and {len(names) - 8} more" if len(names) > 8 else ""
-    return f" (entries that differ: {', '.join(names[:8])}{more})"
-
-
-def _worst(part, inputs, expected, got, ratio, failing, problems, show_expected):
-    def vec(x):
-        return np.round(np.asarray(x, float), 6).tolist()
-
-    if failing:
-        s = max(failing, key=lambda k: ratio[k])
-        diff = np.abs(got[s] - expected[s])
-        at = np.unravel_index(int(np.argmax(diff)), diff.shape)
-        w = {"sample": s + 1, "inputs": {k: vec(inputs[k][s]) for k in PART_ARGS[part.key]},
-             "got": vec(got[s]), "max_error": float(diff.max()),
-             "at": "[" + ",".join(str(i + 1) for i in at) + "]"}
-        if part.key == "euler_step":
-            w["inputs"]["dt"] = inputs["dt"]
-        if show_expected:
-            w["expected"] = vec(expected[s])
-        return w
-    for code in STRUCTURAL:
-        if code in problems:
-            s, msg = problems[code][0]
-            return {"sample": s + 1, "inputs": {k: vec(inputs[k][s]) for k in PART_ARGS[part.key]},
-                    "problem": msg}
-    return None
 
 
 def _unreadable(path, robot, a: Assignment, message: str, t0) -> Report:
