@@ -603,3 +603,29 @@ def _on_the_way(line: str, binds) -> bool:
     way = {Path(b).relative_to(path).parts[0] for b in binds
            if Path(path) in Path(b).parents}
     return bool(way) and set(json.loads(names)) <= way
+
+
+_ALL_FIELDS = sorted({k for schema in _FIELDS.values() for k in schema} | {"cell", "isolation"})
+
+
+@settings(max_examples=300 if PROFILE == "ci" else 20000)
+@given(kind=st.sampled_from(["ready", "result", "progress", "fatal", "call", "bye"]),
+       fields=st.dictionaries(st.sampled_from(_ALL_FIELDS), _JSON | st.builds(dict), max_size=8),
+       payload=st.sampled_from([b"", bytes(72)]) | st.binary(max_size=80))
+def test_any_frame_is_read_or_refused_as_protocol(kind, fields, payload):
+    """The grader's reading of a frame, on its own: a clean value or a protocol failure."""
+    from lagdyn.grade import channel
+    from lagdyn.grade.failures import SandboxFailure
+    try:
+        h = channel.read({**fields, "type": kind}, ("ready", "result", "progress", "fatal"))
+        if kind == "ready":
+            ready = channel.ready(h, ["inertia_matrix"], LEVEL)
+            json.dumps([ready.found, ready.errors, ready.notes, ready.isolation, ready.blocked,
+                        ready.seconds], allow_nan=False).encode("utf-8")
+            assert 0 <= ready.seconds <= channel.MAX_SECONDS
+        elif kind == "result":
+            r = channel.result(h, payload, 0)
+            assert 0 <= r.seconds <= channel.MAX_SECONDS and isinstance(r.message, str)
+            assert r.value is None or r.value.size * 8 == len(payload)
+    except SandboxFailure as f:
+        assert f.code == "protocol"

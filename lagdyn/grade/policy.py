@@ -195,7 +195,7 @@ def _state_file() -> Path:
 def allocate_uid() -> int:
     """A uid no earlier sandbox had, on this machine, in this or any other grader process:
     the next value of a counter kept in a locked state file, skipping any uid the kernel
-    still holds keys or processes for."""
+    still holds keys for."""
     path = _state_file()
     busy = _uids_in_use()
     fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o600)
@@ -207,31 +207,22 @@ def allocate_uid() -> int:
             n += 1
         if n >= UID_COUNT:
             raise SandboxSetupError(f"all {UID_COUNT} sandbox uids have been used ({path})")
+        # no fsync: the counter can only be lost with the kernel's keys (a crash, a reboot)
         os.pwrite(fd, struct.pack("<Q", n + 1), 0)
-        os.fsync(fd)
     finally:
         os.close(fd)
     return FIRST_UID + n
 
 
 def _uids_in_use() -> set[int]:
-    """Sandbox-range uids that own kernel keys (/proc/key-users) or processes."""
-    out = set()
+    """Sandbox-range uids the kernel still holds keys for (/proc/key-users): a counter reset
+    by hand never hands out a uid whose keys are alive."""
     try:
         with open("/proc/key-users") as f:
-            out |= {int(line.split(":")[0]) for line in f if line.strip()}
+            uids = {int(line.split(":")[0]) for line in f if line.strip()}
     except (OSError, ValueError):
-        pass
-    try:
-        for d in os.listdir("/proc"):
-            if d.isdigit():
-                try:
-                    out.add(os.stat(f"/proc/{d}").st_uid)
-                except OSError:
-                    pass
-    except OSError:
-        pass
-    return {u for u in out if FIRST_UID <= u < FIRST_UID + UID_COUNT}
+        return set()
+    return {u for u in uids if FIRST_UID <= u < FIRST_UID + UID_COUNT}
 
 
 def user_tasks() -> int | None:

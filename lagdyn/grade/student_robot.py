@@ -24,7 +24,7 @@ from ..robotfile import robot_from_dict
 MAX_BYTES = 2**20                  # the file
 MAX_JSON = 4 * 2**20               # its contents as the child sends them back
 MEMORY_BYTES = 1 << 30             # RLIMIT_AS of the reading child
-SECONDS = 8                        # wall time of the reading child (CPU: the same)
+SECONDS = 5                        # wall time of the reading child (CPU: the same)
 MAX_DOF = 12
 RECURSION = 600                    # a robot file nests a few levels; YAML's reader recurses
 # the child loads this file alone (not the grader around it), under its package's name
