@@ -1,18 +1,19 @@
 """The code that runs inside the sandbox, around the student's submission.
 
 Started by `sandbox.py` as `python -I -B -u child.py REQ_FD RESP_FD`, it imports nothing from
-lagdyn (the package is hidden from the sandbox). It
+lagdyn (the package is not in the sandbox; `confine.py` is loaded from its file). It
 
 1. reads the setup message (limits, isolation steps, the submission's cells and files),
-2. isolates itself as far as the setup asks: hides paths, makes the file system read-only,
-   mounts a private /tmp, sets resource limits, drops privileges,
+2. confines itself as far as the setup asks (`confine.py`): a fresh root file system holding
+   only Python, the allowed libraries and its working directory, read-only but for that
+   directory; resource limits; a fresh uid, user namespace and session keyring,
 3. runs the submission's cells, and
 4. answers calls: for each sample it calls the student's function and sends back the output
    converted here to plain float64 bytes, so nothing the student returns is ever
    interpreted by the grader.
 
-Frames on both pipes: b"LDG1", header length and payload length (uint32, big endian), a JSON
-header, the payload (raw float64 for arrays).
+Frames on both pipes (`channel.py`): b"LDG1", header length and payload length (uint32, big
+endian), a JSON header, the payload (raw float64 for arrays).
 """
 import base64
 import importlib
