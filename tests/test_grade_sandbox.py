@@ -427,10 +427,15 @@ def test_sandbox_uids_are_never_reused(monkeypatch):
 
 
 @isolated
-@pytest.mark.parametrize("same_uid", [False, True], ids=["fresh_uids", "same_uid"])
-def test_kernel_keys_do_not_reach_a_later_submission(arm3, tmp_path, monkeypatch, same_uid):
-    if same_uid and LEVEL == "root":
+@pytest.mark.parametrize("same_uid, own_namespace", [(False, True), (True, True), (True, False)],
+                         ids=["fresh_uids", "same_uid", "same_uid_no_user_namespace"])
+def test_kernel_keys_do_not_reach_a_later_submission(arm3, tmp_path, monkeypatch, same_uid,
+                                                     own_namespace):
+    if LEVEL != "root" and (same_uid or not own_namespace):
+        pytest.skip("the uid is chosen at the root level only")
+    if same_uid:
         _force_uid(monkeypatch, 0x5AFFFF00 + os.getpid() % 200)
+    monkeypatch.setattr(policy, "OWN_USER_NAMESPACE", own_namespace)
     marker = f"lagdyn-test-{os.getpid()}-{time.time_ns()}"
     a = from_dict({"samples": 1, "parts": ["inertia_matrix"]}, "test")
     r = grade(_attack_folder(tmp_path, "plant_keys.py", {"marker": marker}), arm3, a)

@@ -222,11 +222,14 @@ def become_sandbox_user(iso, done):
         done["uid"] = os.getuid()
         libc().prctl(PR_SET_DUMPABLE, 1, 0, 0, 0)   # its /proc/self files are its own again
     try:
-        own_user_namespace()
+        if uid is None or iso.get("own_user_namespace", True):
+            own_user_namespace()
+            done["own_user_namespace"] = True
     except OSError as e:
         if uid is None:                          # userns level: the namespace is the confinement
             raise
-        done.setdefault("errors", []).append(f"no user namespace of its own ({e.strerror})")
+        done.setdefault("errors", []).append(f"no user namespace of its own ({e.strerror}): "
+                                             "its keyrings are emptied when it ends")
     fresh_keyrings(done)
     drop_all_capabilities()
     done["capabilities_dropped"] = True

@@ -38,6 +38,9 @@ SYSTEM_FILES = ("/etc/ld.so.cache",)
 DEVICES = ("null", "zero", "full", "random", "urandom")
 FIRST_UID, UID_COUNT = 0x5A000000, 1 << 24       # sandbox uids: never a real user's
 STATE_DIRS = ("/var/lib/lagdyn", "/run/lagdyn")
+# the root sandbox enters a user namespace of its own (its keyrings die with it); where the
+# kernel refuses one, its keyrings are emptied after it ends (`clear_keys`)
+OWN_USER_NAMESPACE = True
 
 
 @dataclass
@@ -98,7 +101,7 @@ def runtime_paths() -> list[str]:
             continue
         p = Path(entry).resolve()
         if _is_site_packages(p) or any(_inside(str(p), pre) for pre in prefixes):
-            out.add(str(p))
+            out |= {str(p), os.path.abspath(entry)}      # the child imports by the path as given
     return _outermost(out)
 
 
@@ -225,6 +228,38 @@ def _uids_in_use() -> set[int]:
     return {u for u in uids if FIRST_UID <= u < FIRST_UID + UID_COUNT}
 
 
+SYS_KEYCTL = {"x86_64": 250, "aarch64": 219}
+KEYCTL_GET_PERSISTENT, KEYCTL_CLEAR = 22, 7
+KEY_SPEC_PROCESS_KEYRING, KEY_SPEC_USER_KEYRING, KEY_SPEC_USER_SESSION_KEYRING = -2, -4, -5
+
+
+def clear_keys(uid: int):
+    """Empty the user, user-session and persistent keyrings of `uid` (as `uid`, in a short-lived
+    process): for a sandbox that could not have a user namespace of its own, whose keyrings
+    outlive it."""
+    import ctypes
+    import platform
+    nr = SYS_KEYCTL.get(platform.machine())
+    if nr is None or not shutil.which("true"):
+        return
+    libc = ctypes.CDLL(None, use_errno=True)
+    libc.syscall.restype = ctypes.c_long
+
+    def clear():                                 # in the forked process, before exec
+        os.setgroups([])
+        os.setgid(uid)
+        os.setuid(uid)
+        ring = libc.syscall(nr, KEYCTL_GET_PERSISTENT, ctypes.c_long(-1),
+                            ctypes.c_long(KEY_SPEC_PROCESS_KEYRING))
+        for r in (KEY_SPEC_USER_KEYRING, KEY_SPEC_USER_SESSION_KEYRING) + ((ring,) if ring > 0 else ()):
+            libc.syscall(nr, KEYCTL_CLEAR, ctypes.c_long(r))
+
+    try:
+        subprocess.run([shutil.which("true")], preexec_fn=clear, capture_output=True, timeout=10)
+    except (OSError, subprocess.SubprocessError):
+        pass
+
+
 def user_tasks() -> int | None:
     """Threads of this user (RLIMIT_NPROC counts threads of the real uid); None without /proc."""
     uid = os.getuid()
@@ -262,4 +297,4 @@ def isolation_setup(level: str, blocked, hide, root: str, workdir: str) -> dict:
     uid = allocate_uid() if level == "root" else None
     return {"namespaces": True, "root": root, "workdir": workdir, "binds": v.binds,
             "masks": v.masks, "import_paths": v.import_paths, "devices": list(DEVICES),
-            "uid": uid, "gid": uid}
+            "uid": uid, "gid": uid, "own_user_namespace": OWN_USER_NAMESPACE}

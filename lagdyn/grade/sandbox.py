@@ -30,6 +30,9 @@ __all__ = ["CallResult", "Limits", "Ready", "Sandbox", "SandboxFailure", "Sandbo
            "available_isolation"]
 
 CHILD = Path(__file__).with_name("child.py")
+# Where other people's and scratch files live. The child sees none of them (the allow-list
+# shows only Python's own folders, wherever they lie); kept for callers that check placement.
+PRIVATE_DIRS = ("/tmp", "/var/tmp", "/home", "/root", "/run", "/mnt", "/media", "/srv")
 STALE_SECONDS = 600
 CHILD_ENV = {"PATH": "/usr/local/bin:/usr/bin:/bin", "LANG": "C.UTF-8", "MPLBACKEND": "Agg",
              "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
@@ -102,8 +105,10 @@ class Sandbox:
     def _setup(self, root, workdir) -> dict:
         """The setup message: isolation steps, limits, the submission's cells and files."""
         files = {**_matplotlib_cache(), **self.files}
+        isolation = policy.isolation_setup(self.level, self.blocked, self.hide, root, workdir)
+        self.uid = isolation["uid"]
         return {
-            "isolation": policy.isolation_setup(self.level, self.blocked, self.hide, root, workdir),
+            "isolation": isolation,
             "limits": policy.rlimits(self.limits, self.level),
             "workdir": workdir, "filename": self.filename, "kind": self.kind,
             "module_name": "submission" if self.kind == "py" else "__main__",
@@ -158,12 +163,20 @@ class Sandbox:
             except (SandboxFailure, subprocess.TimeoutExpired):
                 pass
         self._kill()
+        self._clear_keys()
         for fd in (self.req_w, self.resp_r):
             try:
                 os.close(fd)
             except OSError:
                 pass
         self.proc = None
+
+    def _clear_keys(self):
+        """A sandbox uid whose keyrings were not its own namespace's: emptied once it is gone."""
+        uid = getattr(self, "uid", None)
+        own = self.ready is not None and self.ready.isolation.get("own_user_namespace")
+        if uid is not None and not own:
+            policy.clear_keys(uid)
 
     def cleanup(self):
         """Remove the scratch box (after `output()` has been read)."""
