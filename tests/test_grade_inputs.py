@@ -287,10 +287,25 @@ def test_a_student_robot_alias_bomb_stays_out_of_the_grader(tmp_path):
         "resource.setrlimit(resource.RLIMIT_AS, (6 * 2**30, 6 * 2**30))\n"
         "from lagdyn.grade import grade, load_assignment\n"
         f"r = grade({str(d)!r}, None, load_assignment({str(SUB / 'assignment_own_robot.yaml')!r}))\n"
+        "hwm = [l for l in open('/proc/self/status') if l.startswith('VmHWM')][0].split()[1]\n"
         "print(json.dumps({'codes': sorted({x.code for x in r.diagnoses}), 'message': r.messages,\n"
-        "                  'rss_mb': resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}))\n")
+        "                  'rss_mb': int(hwm) / 1024}))\n")     # ru_maxrss would count the parent
     p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert p.returncode == 0, p.stderr[-2000:]
     out = json.loads(p.stdout.strip().splitlines()[-1])
     assert out["codes"] == ["unreadable"] and "robot.yaml" in out["message"][0]
     assert out["rss_mb"] < 600, out
+
+
+def test_a_notebook_with_many_failing_cells_is_graded(tmp_path):
+    """More load errors and notes than the channel carries: the first ones are reported."""
+    import nbformat
+    nb = nbformat.v4.new_notebook()
+    nb.cells = [nbformat.v4.new_code_cell(f"%%bash\necho {k}") for k in range(60)]
+    nb.cells += [nbformat.v4.new_code_cell(f"raise ValueError({k})") for k in range(30)]
+    nb.cells.append(nbformat.v4.new_code_cell((SUB / "correct.py").read_text()))
+    f = tmp_path / "many.ipynb"
+    f.write_text(nbformat.writes(nb))
+    r = grade(f, lagdyn.load(SUB / "arm3.yaml"), from_dict({"samples": 2}, "t"))
+    assert r.score == r.max_score, [d.message for d in r.diagnoses]
+    assert len(r.load_errors) == 20 and len(r.notes) == 50

@@ -399,18 +399,11 @@ class LimitedWriter:
         return getattr(self.stream, name)
 
 
-def main():
-    chan = Channel(int(sys.argv[1]), int(sys.argv[2]))
-    header, _ = chan.recv()
-    setup = header["setup"]
-    done = {}
-    try:
-        confine.isolate(setup, done)
-    except Exception as e:
-        chan.send({"type": "fatal", "message": f"sandbox setup failed: {e}"[:300]})
-        return 3
+def prepare(setup):
+    """The working directory with the submission's files, the import path, the guards and
+    the output limits: (the module the cells run in, the import guard)."""
     # the import path as the grader allows it; nothing cached from before the new root
-    sys.path[:0] = setup["isolation"].get("import_paths", [])
+    sys.path[:0] = [setup["workdir"]] + setup["isolation"].get("import_paths", [])
     sys.path_importer_cache.clear()
     importlib.invalidate_caches()
     os.makedirs(setup["workdir"], exist_ok=True)
@@ -420,7 +413,6 @@ def main():
         os.makedirs(os.path.dirname(name) or ".", exist_ok=True)
         with open(name, "wb") as f:
             f.write(base64.b64decode(data))
-    sys.path.insert(0, setup["workdir"])
     guard = ImportGuard(setup["blocked"])
     sys.meta_path.insert(0, guard)
     sys.meta_path.append(ColabStubs())
@@ -433,10 +425,25 @@ def main():
     module = types.ModuleType(setup["module_name"])
     module.__file__ = os.path.join(setup["workdir"], setup["filename"])
     sys.modules[setup["module_name"]] = module
+    return module, guard
+
+
+def main():
+    chan = Channel(int(sys.argv[1]), int(sys.argv[2]))
+    header, _ = chan.recv()
+    setup = header["setup"]
+    done = {}
+    try:
+        confine.isolate(setup, done)
+    except Exception as e:
+        chan.send({"type": "fatal", "message": f"sandbox setup failed: {e}"[:300]})
+        return 3
+    module, guard = prepare(setup)
     t0 = time.perf_counter()
     errors, notes = load(setup, module, guard, chan)
     found = {name: callable(getattr(module, name, None)) for name in setup["functions"]}
-    chan.send({"type": "ready", "isolation": done, "errors": errors, "notes": notes,
+    # within the grader's schema (channel.py): the first load errors and notes
+    chan.send({"type": "ready", "isolation": done, "errors": errors[:20], "notes": notes[:50],
                "found": found, "blocked": guard.attempts[:20], "t": time.perf_counter() - t0})
     while True:
         try:
