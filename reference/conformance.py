@@ -1,4 +1,5 @@
-"""Does lagdyn agree with Pinocchio and MuJoCo? The comparison core of the conformance suite.
+"""Does lagdyn agree with the reference engines (reference.engines.ENGINES), and do they agree
+with each other? The comparison core of the conformance suite.
 
 For one robot, one engine and one state (q, q̇, q̈), `compare` sets lagdyn's values, by its API
 (`lagdyn.fast`) or by the literal steps L1–L10 (`lagdyn.lagrange_euler`), against the engine's
@@ -32,6 +33,9 @@ point masses (`lagdyn.export.MJCF_MIN_INERTIA`), and is 100 times stricter than 
 
 Expected discrepancies (`EXPECTED`) are robot × engine pairs where an engine cannot take the
 robot as its file gives it; each names its cause and a check that the cause is really there.
+An engine that does not take a robot's kind at all (rtb and URDF robots) says why itself
+(`reference.engines.refusal`). Engines are also compared with each other, pairwise, on the same
+states (`Pair`): the same quantities, scales and RTOL, engine A in the place of lagdyn.
 """
 from __future__ import annotations
 
@@ -43,7 +47,7 @@ import numpy as np
 
 import lagdyn
 
-from .engines import ENGINES, EngineError, engine
+from .engines import ENGINES, EngineError, engine, refusal
 
 RTOL = 1e-12
 COND_MAX = 1e10
@@ -159,15 +163,6 @@ def compare(robot, eng, q, qd, qdd, path: str = "api", ours: dict | None = None)
     return out
 
 
-def assert_conforms(robot, eng, q, qd, qdd, path: str = "api") -> list[Finding]:
-    """compare(), raising AssertionError with the worst finding's message if any exceeds RTOL."""
-    found = compare(robot, eng, q, qd, qdd, path)
-    bad = [f for f in found if not f.ok]
-    if bad:
-        raise AssertionError("\n".join(f.message() for f in bad))
-    return found
-
-
 # -- states ---------------------------------------------------------------------------------
 def special_values(lo: float, hi: float, kind: str) -> list[float]:
     """Joint values where axes of common arms line up (0, ±π/2, ±π for a revolute joint, 0 for a
@@ -245,6 +240,11 @@ EXPECTED = [
              "the URDF gives inertias whose principal moments break the triangle inequality; "
              "MuJoCo refuses them (balanceinertia=\"false\": no inertia is changed), Pinocchio and "
              "lagdyn take them as written", _broken_triangle),
+    Expected("romeo_small", "drake", "replaced the inertia",
+             "the URDF gives inertias whose principal moments break the triangle inequality; "
+             "Drake's URDF parser puts an isotropic inertia in their place (with a warning), "
+             "which the engine refuses to take (no inertia is changed); Pinocchio and lagdyn "
+             "take them as written", _broken_triangle),
     Expected("human", "mujoco", "mass and inertia of moving bodies must be larger than mjMINVAL",
              "the URDF builds ball joints from chains of revolute joints through links without "
              "<inertial>; MuJoCo refuses a moving body without mass, Pinocchio and lagdyn take "
@@ -259,21 +259,23 @@ def expected(robot_name: str, engine_name: str) -> Expected | None:
     return None
 
 
-def check_expected(e: Expected, robot) -> str:
-    """The evidence that expected discrepancy `e` is there and has its cause; AssertionError if not."""
+def check_expected(e: Expected, robot) -> tuple[str, str]:
+    """(evidence, problem) for expected discrepancy `e`: evidence that the engine refuses the
+    robot with the expected error and that lagdyn's reading of the file shows the cause on the
+    element it names; problem is "" when it does, else what is not as expected (a finding)."""
     try:
         engine(e.engine, robot)
     except EngineError as err:
         if e.error not in str(err):
-            raise AssertionError(f"{e.robot} in {e.engine}: expected the error '{e.error}', got: {err}")
-        found = re.search(r"Element name '([^']+)'", str(err))
+            return "", f"{e.robot} in {e.engine}: expected the error '{e.error}', got: {err}"
+        found = re.search(r"(?:Element name|link) '([^']+)'", str(err))
         evidence = e.confirm(robot, found.group(1)) if found else ""
         if not evidence:
-            raise AssertionError(f"{e.robot} in {e.engine}: failed as expected, but the named cause "
-                                 f"is not found in the file: {e.cause}")
-        return f"{err.message} — {evidence}"
-    raise AssertionError(f"{e.robot} in {e.engine}: expected to fail ({e.error}), but it loads: "
-                         "remove it from reference.conformance.EXPECTED and compare it")
+            return "", (f"{e.robot} in {e.engine}: failed as expected, but the named cause is not "
+                        f"found in the file: {e.cause}")
+        return f"{err.message} — {evidence}", ""
+    return "", (f"{e.robot} in {e.engine}: expected to fail ({e.error}), but it loads: remove it "
+                "from reference.conformance.EXPECTED and compare it")
 
 
 # -- robots -------------------------------------------------------------------------------------
@@ -299,6 +301,7 @@ def literal_samples(dof: int, samples: int) -> int:
 # -- the table ---------------------------------------------------------------------------------
 @dataclass
 class Row:
+    """One robot × engine (or, with `pair`, engine A × engine B: findings of B against A)."""
     robot: str
     kind: str
     dof: int
@@ -308,11 +311,25 @@ class Row:
     findings: dict = field(default_factory=dict)      # (quantity, path) -> Finding
     discrepancy: str = ""                             # expected: cause and evidence
     warnings: list = field(default_factory=list)
+    refused: str = ""                                 # the engine does not take this kind of robot
+    problem: str = ""                                 # not as expected: a finding, the run fails
+    pair: tuple = ()                                  # (A, B) for engine vs engine
+
+    @property
+    def ok(self) -> bool:
+        return not self.problem and all(f.ok for f in self.findings.values())
+
+
+def _merge(row: Row, found: list[Finding], path: str):
+    for f in found:
+        key = (f.quantity, path)
+        row.findings[key] = row.findings[key].merge(f) if key in row.findings else f
 
 
 def conformance(samples: int = 200, seed: int = 0, robots: dict | None = None, progress=None) -> list[Row]:
     """Every robot × engine: the worst error of each quantity over `samples` states (API) and
-    `literal_samples` states (L1–L10). `progress(text)` is called before each robot × engine."""
+    `literal_samples` states (L1–L10); then every pair of engines that took the robot, on the
+    API states. `progress(text)` is called before each robot × engine."""
     robots = {**suite_robots(), **other_robots()} if robots is None else robots
     rows = []
     for name, kind in robots.items():
@@ -320,89 +337,175 @@ def conformance(samples: int = 200, seed: int = 0, robots: dict | None = None, p
         Q, QD, QDD = sample_states(robot, samples, seed)
         n_lit = literal_samples(robot.dof, samples) if robot.dof <= 20 else 0
         literal = [lagdyn_values(robot, Q[i], QD[i], QDD[i], "literal") for i in range(n_lit)]
+        loaded = {}
         for ename in ENGINES:
             if progress:
                 progress(f"{name} × {ename}")
             row = Row(name, kind, robot.dof, ename)
+            rows.append(row)
+            row.refused = refusal(ename, robot) or ""
+            if row.refused:
+                continue
             exp = expected(name, ename)
             if exp is not None:
-                row.discrepancy = f"{exp.cause} ({check_expected(exp, robot)})"
-                rows.append(row)
+                evidence, row.problem = check_expected(exp, robot)
+                row.discrepancy = f"{exp.cause} ({evidence or row.problem})"
                 continue
-            eng = engine(ename, robot)
-            row.version, row.source, row.warnings = eng.version, eng.source, list(eng.warnings)
+            try:
+                eng = engine(ename, robot)
+            except EngineError as err:
+                row.problem = f"{err} (not in reference.conformance.EXPECTED)"
+                continue
+            loaded[ename] = eng
+            row.version, row.source = eng.version, eng.source
             for i in range(samples):
-                for f in compare(robot, eng, Q[i], QD[i], QDD[i], "api"):
-                    key = (f.quantity, "api")
-                    row.findings[key] = row.findings[key].merge(f) if key in row.findings else f
+                _merge(row, compare(robot, eng, Q[i], QD[i], QDD[i], "api"), "api")
             for i in range(n_lit):
-                for f in compare(robot, eng, Q[i], QD[i], QDD[i], "literal", literal[i]):
-                    key = (f.quantity, "literal")
-                    row.findings[key] = row.findings[key].merge(f) if key in row.findings else f
-            rows.append(row)
+                _merge(row, compare(robot, eng, Q[i], QD[i], QDD[i], "literal", literal[i]), "literal")
+            row.warnings = list(eng.warnings)
+        rows += pairs(robot, name, kind, loaded, Q, QD, QDD, progress)
     return rows
 
 
-def markdown(rows: list[Row], samples: int, seed: int, command: str) -> str:
-    """reports/conformance.md: one line per robot × engine × quantity."""
-    import platform
+def pairs(robot, name, kind, loaded: dict, Q, QD, QDD, progress=None) -> list[Row]:
+    """Engine B against engine A on the same states, for every pair A < B (ENGINES order)."""
+    values = {}
+    for ename, eng in loaded.items():
+        values[ename] = []
+        for i in range(len(Q)):
+            v = engine_values(eng, Q[i], QD[i], QDD[i])
+            v["qdd"] = eng.forward_dynamics(Q[i], QD[i], v["tau"])     # A's q̈ from A's τ
+            values[ename].append(v)
+    out = []
+    names = list(loaded)
+    for k, a in enumerate(names):
+        for b in names[k + 1:]:
+            if progress:
+                progress(f"{name}: {a} × {b}")
+            row = Row(name, kind, robot.dof, f"{a} vs {b}", pair=(a, b))
+            for i in range(len(Q)):
+                _merge(row, compare(robot, loaded[b], Q[i], QD[i], QDD[i], "api", values[a][i]), "api")
+            out.append(row)
+    return out
 
-    import mujoco
-    import pinocchio
+
+def pair_message(f: Finding, pair: tuple) -> str:
+    a, b = pair
+    st = ", ".join(f"{k}=[{', '.join(repr(float(x)) for x in np.ravel(v))}]" for k, v in f.state.items())
+    return (f"robot {f.robot}: {LABELS[f.quantity]}, {b} vs {a}, entry {f.entry}: {a} {f.ours!r}, "
+            f"{b} {f.theirs!r}; relative error {f.error:.3e} (scale {f.scale:.6g}) > {RTOL:.0e} at {st}")
+
+
+ENGINE_LABELS = {"pinocchio": "Pinocchio", "mujoco": "MuJoCo", "drake": "Drake", "rtb": "Robotics Toolbox"}
+
+
+def markdown(rows: list[Row], samples: int, seed: int, command: str) -> str:
+    """reports/conformance.md: one line per robot × engine × quantity, then engine vs engine."""
+    import platform
+    single = [r for r in rows if not r.pair]
+    pairs = [r for r in rows if r.pair]
+    versions = {}
+    for r in single:
+        if r.version:
+            versions.setdefault(r.engine, r.version)
+    label = lambda e: ENGINE_LABELS.get(e, e)
     suite = [r for r in rows if r.robot in suite_robots()]
-    worst = max((f.error for r in suite for f in r.findings.values()), default=0.0)
+    worst = max((f.error for r in suite if not r.pair for f in r.findings.values()), default=0.0)
+    worst_pair = max((f.error for r in suite if r.pair for f in r.findings.values()), default=0.0)
     fails = [(r, f) for r in rows for f in r.findings.values() if not f.ok]
+    problems = [r for r in rows if r.problem]
     lines = [
-        "# Conformance: lagdyn against Pinocchio and MuJoCo", "",
-        f"Generated by `{command}` (lagdyn {lagdyn.__version__}, Pinocchio {pinocchio.__version__}, "
-        f"MuJoCo {mujoco.__version__}, NumPy {np.__version__}, Python {platform.python_version()}).",
-        "How the suite works and the tolerance rule: docs/conformance.md.", "",
+        "# Conformance: lagdyn against " + ", ".join(label(e) for e in ENGINES[:-1]) + f" and {label(ENGINES[-1])}", "",
+        f"Generated by `{command}` (lagdyn {lagdyn.__version__}, "
+        + ", ".join(f"{label(e)} {versions[e]}" for e in ENGINES if e in versions)
+        + f", NumPy {np.__version__}, Python {platform.python_version()}).",
+        "How the suite works, the tolerance rule and why the engines are independent: docs/conformance.md.", "",
         f"Relative error = max |lagdyn − engine| / scale of the quantity at that state; the suite "
         f"asserts {RTOL:.0e} (the acceptance bar is 1e-10). States: {samples} per robot for the "
         f"lagdyn API (seed {seed}: rest at 0, both limits, then uniform, at limits, at and near 0/±π/2/±π, with zero, ordinary and large "
         "velocities and accelerations); fewer for the O(n⁴) literal L1–L10 path, as counted; "
-        f"q̈ only where cond(M) ≤ {COND_MAX:.0e}.", "",
-        f"**Worst error over the suite's robots: {worst:.1e}"
-        + (f"; {len(fails)} above the bar (marked ✗).**" if fails else "; every one within the bar.**"), "",
+        f"q̈ only where cond(M) ≤ {COND_MAX:.0e}. Engine vs engine: the same {samples} states, the "
+        "same scales and bar, the first engine in the place of lagdyn.", "",
+        f"**Worst error over the suite's robots: lagdyn vs an engine {worst:.1e}, engine vs engine "
+        f"{worst_pair:.1e}" + (f"; {len(fails)} above the bar (marked ✗)" if fails else "; every one within the bar")
+        + (f"; {len(problems)} not as expected (below)" if problems else "") + ".**", "",
     ]
     lines += ["## Summary: worst over M, C, C matrix, G, τ, q̈ and both lagdyn paths", "",
               "| robot | DoF | what | " + " | ".join(ENGINES) + " |", "|---|---|---|" + "---|" * len(ENGINES)]
     by_robot: dict[str, dict] = {}
-    for r in rows:
-        by_robot.setdefault(r.robot, {"row": r})[r.engine] = (
-            "expected discrepancy (below)" if r.discrepancy else
-            f"{max(f.error for f in r.findings.values()):.1e}")
+    for r in single:
+        by_robot.setdefault(r.robot, {"row": r})[r.engine] = _summary_cell(r)
     for name, d in by_robot.items():
         cells = " | ".join(d.get(e, "—") for e in ENGINES)
         lines.append(f"| {name} | {d['row'].dof} | {d['row'].kind} | {cells} |")
+    all_pairs = [(a, b) for k, a in enumerate(ENGINES) for b in ENGINES[k + 1:]]
+    lines += ["", "## Summary, engine vs engine: worst over M, C, C matrix, G, τ, q̈", "",
+              "| robot | " + " | ".join(f"{a} vs {b}" for a, b in all_pairs) + " |",
+              "|---|" + "---|" * len(all_pairs)]
+    by_pair: dict[str, dict] = {}
+    for r in pairs:
+        by_pair.setdefault(r.robot, {})[r.pair] = _summary_cell(r)
+    for name in by_robot:
+        lines.append(f"| {name} | " + " | ".join(by_pair.get(name, {}).get(p, "—") for p in all_pairs) + " |")
     lines += [
         "", "## Every robot × engine × quantity", "",
         "| robot | DoF | engine | quantity | lagdyn API: worst | samples | literal L1–L10: worst | samples | |",
         "|---|---|---|---|---|---|---|---|---|",
     ]
-    notes = []
-    for r in rows:
-        if r.discrepancy:
-            lines.append(f"| {r.robot} | {r.dof} | {r.engine} | — | expected discrepancy | 0 | — | 0 | see note |")
-            notes.append(f"- **{r.robot} × {r.engine}** (not compared): {r.discrepancy}")
+    notes, refusals = [], {}
+    for r in single:
+        if r.refused:
+            lines.append(f"| {r.robot} | {r.dof} | {r.engine} | — | refused | 0 | — | 0 | see note |")
+            refusals.setdefault(r.refused, []).append(r.robot)
+            continue
+        if r.discrepancy or (r.problem and not r.findings):
+            what = "expected discrepancy" if r.discrepancy else "not loaded"
+            lines.append(f"| {r.robot} | {r.dof} | {r.engine} | — | {what} | 0 | — | 0 | see note |")
+            notes.append(f"- **{r.robot} × {r.engine}** (not compared): {r.discrepancy or r.problem}")
             continue
         for k in QUANTITIES:
             api, lit = r.findings.get((k, "api")), r.findings.get((k, "literal"))
             if api is None and lit is None:
-                why = "MuJoCo offers no Coriolis matrix" if k == "Cmat" else "not offered"
+                why = f"{label(r.engine)} offers no Coriolis matrix" if k == "Cmat" else "not offered"
                 lines.append(f"| {r.robot} | {r.dof} | {r.engine} | {LABELS[k]} | n/a | 0 | n/a | 0 | {why} |")
                 continue
             cell = lambda f: (f"{f.error:.1e} at {f.entry}", str(f.samples)) if f else ("—", "0")
             a, b = cell(api), cell(lit)
             mark = "✓" if all(f.ok for f in (api, lit) if f) else "✗"
             lines.append(f"| {r.robot} | {r.dof} | {r.engine} | {LABELS[k]} | {a[0]} | {a[1]} | {b[0]} | {b[1]} | {mark} |")
+    lines += ["", "## Engine vs engine × quantity", "",
+              "| robot | engines | quantity | worst | samples | |", "|---|---|---|---|---|---|"]
+    for r in pairs:
+        for k in QUANTITIES:
+            f = r.findings.get((k, "api"))
+            if f is None:
+                continue
+            lines.append(f"| {r.robot} | {r.engine} | {LABELS[k]} | {f.error:.1e} at {f.entry} | {f.samples} | "
+                         f"{'✓' if f.ok else '✗'} |")
     lines += ["", "## Sources and what the engines changed", ""]
-    for r in rows:
-        if not r.discrepancy:
+    for r in single:
+        if r.source:
             w = "; ".join(r.warnings) if r.warnings else "nothing"
-            lines.append(f"- **{r.robot} × {r.engine} {r.version}**: {r.source}. Changed: {w}.")
+            lines.append(f"- **{r.robot} × {r.engine} {r.version}**: {r.source}. Changed or noted: {w}.")
+    if refusals:
+        lines += ["", "## Robots an engine does not take (by kind)", ""]
+        lines += [f"- {why}: {', '.join(names)}." for why, names in refusals.items()]
     if notes:
         lines += ["", "## Expected discrepancies (robots outside the suite's arms, asserted by the tests)", ""] + notes
+    if problems:
+        lines += ["", "## Not as expected", ""] + [f"- **{r.robot} × {r.engine}**: {r.problem}" for r in problems]
     if fails:
-        lines += ["", "## Above the bar", ""] + [f"- {f.message()}" for r, f in fails]
+        lines += ["", "## Above the bar", ""] + [
+            f"- {pair_message(f, r.pair) if r.pair else f.message()}" for r, f in fails]
     return "\n".join(lines) + "\n"
+
+
+def _summary_cell(r: Row) -> str:
+    if r.refused:
+        return "refused (below)"
+    if r.discrepancy:
+        return "expected discrepancy (below)" + (" ✗" if r.problem else "")
+    if r.problem and not r.findings:
+        return "not loaded ✗"
+    worst = max(f.error for f in r.findings.values())
+    return f"{worst:.1e}" + ("" if r.ok else " ✗")

@@ -1,6 +1,7 @@
 """`lagdyn conformance [--samples N] [--out reports/conformance.md]`: regenerate the conformance
-table, every robot × engine × quantity with the worst relative error and the sample count.
-Exit 0 when every compared quantity is within the bar, 1 otherwise."""
+table, every robot × engine × quantity with the worst relative error and the sample count, and
+every engine against every other. Exit 0 when every compared quantity is within the bar and
+every expected discrepancy is there with its cause; 1 otherwise (each listed in the table)."""
 from __future__ import annotations
 
 import shlex
@@ -34,9 +35,16 @@ def run(args) -> int:
     text = cf.markdown(rows, args.samples, args.seed, command)
     write_atomic(args.out, text, make_folder=True)
     bad = [f for r in rows for f in r.findings.values() if not f.ok]
-    worst = max((f.error for r in rows for f in r.findings.values()), default=0.0)
-    console.print(f"wrote {args.out}: {len(rows)} robot × engine pairs, worst relative error "
-                  f"{worst:.1e}" + (f", [red]{len(bad)} above {cf.RTOL:.0e}[/]" if bad else ""))
-    return 1 if bad else 0
+    problems = [r for r in rows if r.problem]
+    single = [r for r in rows if not r.pair]
+    worst = max((f.error for r in single for f in r.findings.values()), default=0.0)
+    worst_pair = max((f.error for r in rows if r.pair for f in r.findings.values()), default=0.0)
+    console.print(f"wrote {args.out}: {len(single)} robot × engine and {len(rows) - len(single)} "
+                  f"engine × engine rows, worst relative error {worst:.1e} (engine vs engine "
+                  f"{worst_pair:.1e})" + (f", [red]{len(bad)} above {cf.RTOL:.0e}[/]" if bad else ""))
+    for r in problems:
+        console.print(f"[red]not as expected[/]: {r.robot} × {r.engine}: {r.problem}", markup=True,
+                      highlight=False)
+    return 1 if bad or problems else 0
 
 

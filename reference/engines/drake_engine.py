@@ -65,14 +65,22 @@ def _version() -> str:
 
 
 class _Captured(logging.Handler):
-    """Drake's parser warnings (sent to the Python logger 'drake') collected in a list."""
+    """Drake's parser warnings (sent to the Python logger 'drake'), each message once with the
+    number of places it was given for (`lines()`), instead of on stderr."""
 
-    def __init__(self, into: list[str]):
+    def __init__(self):
         super().__init__(logging.WARNING)
-        self.into = into
+        self.counts: dict[str, int] = {}
+        self.raw: list[str] = []
 
     def emit(self, record):
-        self.into.append("Drake: " + " ".join(record.getMessage().split()))
+        text = " ".join(record.getMessage().split())
+        self.raw.append(text)
+        what = re.sub(r"^.*?:\d+: warning: ", "", text)
+        self.counts[what] = self.counts.get(what, 0) + 1
+
+    def lines(self) -> list[str]:
+        return [f"Drake: {w}" + (f" (×{n})" if n > 1 else "") for w, n in self.counts.items()]
 
 
 def prepare_urdf(text: bytes) -> tuple[str | None, list[str]]:
@@ -132,7 +140,7 @@ class DrakeEngine(Engine):
         if robots_dir() is not None:                      # convention: package://example-robot-data
             parser.package_map().Add("example-robot-data", str(robots_dir().parent))
         log = logging.getLogger("drake")
-        handler, propagate = _Captured(self.warnings), log.propagate
+        handler, propagate = _Captured(), log.propagate
         log.addHandler(handler)
         log.propagate = False
         try:
@@ -160,23 +168,26 @@ class DrakeEngine(Engine):
                 raise ValueError(f"expected one root link, got {[b.name() for b in roots]}")
             if roots:                                # convention: weld unless joined to world
                 plant.WeldFrames(plant.world_frame(), roots[0].body_frame())
-            for cid in plant.GetConstraintIds():                 # convention: mimic couplers removed
+            couplers = plant.GetConstraintIds()
+            for cid in couplers:                                 # convention: mimic couplers removed
                 plant.RemoveConstraint(cid)
-                self.warnings.append("a coupler constraint (URDF mimic joint) removed")
+            if couplers:
+                self.warnings.append(f"{len(couplers)} coupler constraints (URDF mimic joints) removed")
             plant.Finalize()
-            _refuse_changed_inertia(self.warnings, text)
+            _refuse_changed_inertia(handler.raw, text)
         except (RuntimeError, ValueError, ET.ParseError, OSError) as e:
             raise EngineError(self.name, file, f"cannot build the model ({e})") from None
         finally:
             log.removeHandler(handler)
             log.propagate = propagate
+            self.warnings += handler.lines()
         plant.mutable_gravity_field().set_gravity_vector(np.asarray(robot.g, float))
         self.model = plant
         self.data = self.context = plant.CreateDefaultContext()
         self._forces = MultibodyForces(plant)
         self._tau_port = plant.get_applied_generalized_force_input_port()
         self._tau_port.FixValue(self.context, np.zeros(plant.num_velocities()))
-        joints = {}
+        joints, damped = {}, []
         for j in plant.GetJointIndices(model):
             joint = plant.get_joint(j)
             if joint.num_velocities() == 0:
@@ -186,9 +197,11 @@ class DrakeEngine(Engine):
                                   "degrees of freedom (lagdyn models 1-dof joints)")
             damping = joint.GetDampingVector(self.context)
             if np.any(damping != 0):                          # convention: damping out of every term
-                self.warnings.append(f"joint {joint.name()!r} damping set to zero (was {damping[0]:.6g})")
+                damped.append(float(np.abs(damping).max()))
                 joint.SetDampingVector(self.context, np.zeros(1))
             joints[joint.name()] = (joint.position_start(), joint.num_positions(), joint.velocity_start())
+        if damped:
+            self.warnings.append(f"joint damping set to zero on {len(damped)} joints (was up to {max(damped):.6g})")
         self._match_joints(joints, plant.num_velocities(), file)
         self.refused_forward = 0          # states where EvalTimeDerivatives refused (see below)
 
