@@ -403,7 +403,7 @@ def markdown(rows: list[Row], samples: int, seed: int, command: str) -> str:
     """reports/conformance.md: one line per robot × engine × quantity, then engine vs engine."""
     import platform
     single = [r for r in rows if not r.pair]
-    pairs = [r for r in rows if r.pair]
+    pair_rows = [r for r in rows if r.pair]
     versions = {}
     for r in single:
         if r.version:
@@ -443,7 +443,7 @@ def markdown(rows: list[Row], samples: int, seed: int, command: str) -> str:
               "| robot | " + " | ".join(f"{a} vs {b}" for a, b in all_pairs) + " |",
               "|---|" + "---|" * len(all_pairs)]
     by_pair: dict[str, dict] = {}
-    for r in pairs:
+    for r in pair_rows:
         by_pair.setdefault(r.robot, {})[r.pair] = _summary_cell(r)
     for name in by_robot:
         lines.append(f"| {name} | " + " | ".join(by_pair.get(name, {}).get(p, "—") for p in all_pairs) + " |")
@@ -475,7 +475,7 @@ def markdown(rows: list[Row], samples: int, seed: int, command: str) -> str:
             lines.append(f"| {r.robot} | {r.dof} | {r.engine} | {LABELS[k]} | {a[0]} | {a[1]} | {b[0]} | {b[1]} | {mark} |")
     lines += ["", "## Engine vs engine × quantity", "",
               "| robot | engines | quantity | worst | samples | |", "|---|---|---|---|---|---|"]
-    for r in pairs:
+    for r in pair_rows:
         for k in QUANTITIES:
             f = r.findings.get((k, "api"))
             if f is None:

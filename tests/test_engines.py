@@ -1,36 +1,81 @@
-"""The engine contract (reference.engine) and the conventions each engine handles."""
+"""The engine contract (reference.engine), the registry, and the conventions each engine handles."""
 from __future__ import annotations
 
-import copy
+import os
+import subprocess
+import sys
 import xml.etree.ElementTree as ET
+from importlib import metadata
 from pathlib import Path
 
 import mujoco
 import numpy as np
 import pinocchio as pin
 import pytest
+import roboticstoolbox as rtb
+from pydrake.multibody.plant import MultibodyPlant
+from pydrake.systems.framework import Context
 
 import lagdyn
 import reference
+from reference.engines import REGISTRY
 from reference.engines.mujoco_engine import prepare_urdf
 
+VERSIONS = {"pinocchio": pin.__version__, "mujoco": mujoco.__version__, "drake": metadata.version("drake"),
+            "rtb": metadata.version("roboticstoolbox-python")}
+NATIVE = {"pinocchio": (pin.Model, pin.Data), "mujoco": (mujoco.MjModel, mujoco.MjData),
+          "drake": (MultibodyPlant, Context), "rtb": (rtb.DHRobot, type(None))}
 
+
+# -- the registry ------------------------------------------------------------------------------
 def test_engine_names():
-    assert reference.ENGINES == ("pinocchio", "mujoco")
-    with pytest.raises(ValueError, match="unknown engine 'drake'"):
-        reference.engine("drake", lagdyn.load("pendulum"))
+    assert reference.ENGINES == ("pinocchio", "mujoco", "drake", "rtb")
+    assert set(reference.IMPORTS) == set(reference.ENGINES)
+    assert reference.IMPORTS["drake"] == ("pydrake",) and reference.IMPORTS["rtb"] == ("roboticstoolbox",)
+    with pytest.raises(ValueError, match="unknown engine 'bullet'"):
+        reference.engine("bullet", lagdyn.load("pendulum"))
+    with pytest.raises(ValueError, match="unknown engine 'bullet'"):
+        reference.refusal("bullet", lagdyn.load("pendulum"))
 
 
-@pytest.mark.parametrize("engine_name", reference.ENGINES)
-@pytest.mark.parametrize("name", ["course_rp", "panda"])
+def test_each_engine_states_the_kinds_it_takes(load):
+    """refusal() and engines_for() follow each engine's kinds; a refusal is one line saying why,
+    and engine() raises it as an EngineError naming the file."""
+    dh, urdf = load("puma560"), load("panda")
+    assert reference.engines_for(dh) == list(reference.ENGINES)
+    assert reference.engines_for(urdf) == ["pinocchio", "mujoco", "drake"]
+    assert all(reference.refusal(e, dh) is None for e in reference.ENGINES)
+    why = reference.refusal("rtb", urdf)
+    assert "\n" not in why and "URDF reader gives wrong mass matrices" in why
+    with pytest.raises(reference.EngineError, match=f"^rtb: {urdf.source}: rtb does not take urdf robots"):
+        reference.engine("rtb", urdf)
+    for spec in REGISTRY:
+        assert set(spec.kinds) <= {"dh", "mdh", "urdf", "mjcf"} and spec.imports
+
+
+def test_the_registry_imports_no_engine():
+    """Reading the registry (the CLI, the grader, the report at start-up) loads no engine."""
+    code = ("import sys, reference; reference.ENGINES, reference.IMPORTS; "
+            "print(sorted(m for m in ('pinocchio', 'mujoco', 'pydrake', 'roboticstoolbox') if m in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
+                         env={**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parent.parent)})
+    assert out.stdout.strip() == "[]"
+
+
+def _contract_cases():
+    return [(n, e) for n in ("course_rp", "panda") for e in reference.ENGINES
+            if reference.refusal(e, lagdyn.load(n)) is None]
+
+
+@pytest.mark.parametrize("name, engine_name", _contract_cases())
 def test_contract(name, engine_name, load):
     robot, eng = load(name), load(name, engine_name)
     assert eng.name == engine_name and eng.robot is robot
-    assert eng.version == {"pinocchio": pin.__version__, "mujoco": mujoco.__version__}[engine_name]
+    assert eng.version == VERSIONS[engine_name]
     assert isinstance(eng.source, str) and "\n" not in eng.source
     assert ("original URDF" in eng.source) == (robot.kind == "urdf")
     assert isinstance(eng.warnings, list) and all(isinstance(w, str) for w in eng.warnings)
-    native = {"pinocchio": (pin.Model, pin.Data), "mujoco": (mujoco.MjModel, mujoco.MjData)}[engine_name]
+    native = NATIVE[engine_name]
     assert isinstance(eng.model, native[0]) and isinstance(eng.data, native[1])
     n = robot.dof
     Q = robot.sample(4, seed=1)
@@ -49,14 +94,15 @@ def test_contract(name, engine_name, load):
 def test_joints_are_matched_by_name(load):
     """baxter is a tree whose engine order differs from the file's; match through the names."""
     robot = load("baxter")
-    pe, me = load("baxter", "pinocchio"), load("baxter", "mujoco")
+    pe, me, de = load("baxter", "pinocchio"), load("baxter", "mujoco"), load("baxter", "drake")
     v = np.arange(1.0, robot.dof + 1)
-    for eng in (pe, me):
+    for eng in (pe, me, de):
         np.testing.assert_array_equal(eng.from_engine_v(eng.to_engine_v(v)), v)
     for i, name in enumerate(robot.joint_names):
         jid = pe.model.getJointId(name)
         assert pe.to_engine_v(v)[pe.model.joints[jid].idx_v] == v[i]
         assert me.to_engine_v(v)[me.model.jnt_dofadr[me.model.joint(name).id]] == v[i]
+        assert de.to_engine_v(v)[de.model.GetJointByName(name).velocity_start()] == v[i]
 
 
 def test_pinocchio_continuous_joint_is_cos_sin(load):
@@ -116,6 +162,8 @@ def test_mujoco_fusestatic_off_keeps_every_link(load):
 
 @pytest.mark.parametrize("engine_name", reference.ENGINES)
 def test_gravity_comes_from_the_robot(engine_name):
+    """pendulum.yaml: g along −y of frame 0, the closed form of COURSE.md §1 (rtb reads the
+    same gravity from the file itself)."""
     robot = lagdyn.load("pendulum")                     # g along −y of frame 0
     eng = reference.engine(engine_name, robot)
     theta = 0.4
@@ -123,13 +171,14 @@ def test_gravity_comes_from_the_robot(engine_name):
     assert eng.gravity(np.array([theta]))[0] == pytest.approx(M * 9.81 * L * np.cos(theta), rel=1e-14)
 
 
-def test_pinocchio_coriolis_matrix_and_mujoco_has_none(load):
+def test_pinocchio_coriolis_matrix_and_mujoco_and_drake_have_none(load):
     robot = load("panda")
     q, qd = robot.sample(1, seed=7)[0], np.linspace(-1, 1, robot.dof)
     C = load("panda", "pinocchio").coriolis_matrix(q, qd)
     np.testing.assert_allclose(C @ qd, robot.coriolis(q, qd), rtol=0, atol=1e-13)
-    with pytest.raises(NotImplementedError):
-        load("panda", "mujoco").coriolis_matrix(q, qd)
+    for name in ("mujoco", "drake"):
+        with pytest.raises(NotImplementedError):
+            load("panda", name).coriolis_matrix(q, qd)
 
 
 def _bad_inertia_urdf(tmp_path) -> Path:
@@ -151,9 +200,12 @@ def test_engine_error_is_one_line(tmp_path):
     assert "A + B >= C" in msg
     # the same robot in Pinocchio loads: a parser difference, recorded by the error, not hidden
     reference.engine("pinocchio", robot)
-    missing = copy.copy(robot)
-    missing.source = str(tmp_path / "gone.urdf")
-    for name in reference.ENGINES:
+    # Drake would put an isotropic inertia in its place: refused, naming the link
+    with pytest.raises(reference.EngineError, match="replaced the inertia of link 'arm'"):
+        reference.engine("drake", robot)
+    missing = lagdyn.Robot(name=robot.name, joints=robot.joints, links=robot.links, g=robot.g,
+                           base=robot.base, source=str(tmp_path / "gone.urdf"), kind=robot.kind)
+    for name in ("pinocchio", "mujoco", "drake", "rtb"):
         with pytest.raises(reference.EngineError, match=f"^{name}: .*gone.urdf: "):
             reference.engine(name, missing)
 
@@ -164,3 +216,136 @@ def test_mujoco_warnings_are_captured(load, tmp_path, monkeypatch):
     eng = reference.engine("mujoco", lagdyn.load("double_pendulum"))
     assert any("equal lower and upper limits" in w for w in eng.warnings)
     assert not (tmp_path / "MUJOCO_LOG.TXT").exists()
+
+
+# -- Drake --------------------------------------------------------------------------------------
+def test_drake_welds_the_root_unless_the_urdf_joins_world(load):
+    """panda's URDF has no `world` link (Drake would float it: 7 more positions), ur5's has."""
+    for name in ("panda", "ur5"):
+        eng, robot = load(name, "drake"), load(name)
+        assert eng.model.num_positions() == eng.model.num_velocities() == robot.dof
+    text = Path(load("ur5").source).read_text()
+    assert '<link name="world"' in text and '<link name="world"' not in Path(load("panda").source).read_text()
+
+
+def test_drake_sign_conventions(load):
+    """CalcGravityGeneralizedForces = −G; CalcBiasTerm = C; CalcInverseDynamics with empty forces
+    leaves gravity out (checked on pendulum.yaml's closed form, COURSE.md §1)."""
+    from pydrake.multibody.tree import MultibodyForces
+    robot, eng = load("pendulum"), load("pendulum", "drake")
+    M, L, g = robot.parameters["M"], robot.parameters["L"], 9.81
+    theta, w, a = 0.4, 1.3, -0.7
+    plant, ctx = eng.model, eng.context
+    plant.SetPositions(ctx, [theta])
+    plant.SetVelocities(ctx, [w])
+    assert plant.CalcGravityGeneralizedForces(ctx)[0] == pytest.approx(-M * g * L * np.cos(theta), rel=1e-14)
+    assert plant.CalcBiasTerm(ctx)[0] == pytest.approx(0.0, abs=1e-15)          # one link: C = 0
+    empty = MultibodyForces(plant)
+    assert plant.CalcInverseDynamics(ctx, [a], empty)[0] == pytest.approx(M * L ** 2 * a, rel=1e-14)
+    tau = eng.inverse_dynamics(np.array([theta]), np.array([w]), np.array([a]))[0]
+    assert tau == pytest.approx(M * L ** 2 * a + M * g * L * np.cos(theta), rel=1e-14)
+
+
+def test_drake_drops_damping_and_mimic_couplers(load):
+    """xarm7's URDF has damping 10, panda's a mimic finger: τ and q̈ are rigid-body dynamics."""
+    robot, eng = load("xarm7"), load("xarm7", "drake")
+    assert any("damping set to zero" in w for w in eng.warnings)
+    q, qd = robot.sample(1, seed=2)[0], np.full(robot.dof, 2.0)
+    tau = eng.inverse_dynamics(q, qd, np.zeros(robot.dof))
+    np.testing.assert_allclose(tau, robot.coriolis(q, qd) + robot.gravity(q), rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(eng.forward_dynamics(q, qd, tau), np.zeros(robot.dof), atol=1e-10)
+    panda = load("panda", "drake")
+    assert panda.model.num_constraints() == 0 and any("coupler" in w for w in panda.warnings)
+    q = load("panda").sample(1, seed=1)[0]
+    assert np.all(np.isfinite(panda.forward_dynamics(q, 0 * q, 0 * q)))
+
+
+def test_drake_removes_only_what_it_refuses(load):
+    """talos_arm: a <mimic> on fixed joints and a <transmission> of an absent joint are removed
+    (Drake refuses the file over them); every <inertial>, <origin> and <axis> is untouched."""
+    from reference.engines.drake_engine import prepare_urdf as drake_prepare
+    path = Path(load("talos_arm").source)
+    text, notes = drake_prepare(path.read_bytes())
+    assert any("<mimic>" in n for n in notes) and any("arm_left_1_trans" in n for n in notes)
+    new, old = ET.fromstring(text), ET.parse(path).getroot()
+    dyn = lambda root: [ET.tostring(e) for e in root.iter() if e.tag in ("inertial", "origin", "axis", "link")]
+    assert dyn(new) == dyn(old)
+    assert drake_prepare(Path(load("ur5").source).read_bytes()) == (None, [])
+    assert "Parser.AddModels" in load("ur5", "drake").source
+
+
+def test_drake_warnings_are_captured(load, capfd):
+    eng = reference.engine("drake", load("panda"))
+    assert any("safety_controller" in w for w in eng.warnings)
+    assert "safety_controller" not in capfd.readouterr().err
+
+
+# -- Robotics Toolbox (DH-native) -------------------------------------------------------------------
+def test_rtb_conventions_on_closed_forms(load):
+    """gravload = +G, rne = τ with gravity, inertia = M; zero motor inertia, gear and friction;
+    its accel() fails on one joint, the engine's forward dynamics does not."""
+    robot, eng = load("pendulum"), load("pendulum", "rtb")
+    M, L, g = robot.parameters["M"], robot.parameters["L"], 9.81
+    q, qd, qdd = np.array([0.4]), np.array([1.3]), np.array([-0.7])
+    assert eng.model.gravload(q)[0] == pytest.approx(M * g * L * np.cos(0.4), rel=1e-14)
+    assert eng.model.rne(q, qd, qdd)[0] == pytest.approx(M * L ** 2 * -0.7 + M * g * L * np.cos(0.4), rel=1e-14)
+    assert eng.model.inertia(q)[0, 0] == pytest.approx(M * L ** 2, rel=1e-14)
+    assert all(l.Jm == 0 and l.G == 0 and l.B == 0 and not np.any(l.Tc) for l in eng.model.links)
+    with pytest.raises(np.linalg.LinAlgError):
+        eng.model.accel(q, qd, np.array([1.0]))
+    tau = eng.inverse_dynamics(q, qd, qdd)
+    assert eng.forward_dynamics(q, qd, tau)[0] == pytest.approx(-0.7, rel=1e-13)
+
+
+def test_rtb_coriolis_matrix_is_the_christoffel_form(load):
+    """RTB's coriolis() is a matrix (not the vector), equal to Pinocchio's Christoffel form."""
+    robot = load("puma560")
+    q, qd = robot.sample(1, seed=3)[0], np.linspace(-2, 2, robot.dof)
+    C = load("puma560", "rtb").coriolis_matrix(q, qd)
+    assert C.shape == (6, 6)
+    np.testing.assert_allclose(C, load("puma560", "pinocchio").coriolis_matrix(q, qd), rtol=0, atol=1e-13)
+
+
+RICH = """name: rich
+convention: {convention}
+angles: deg
+gravity: [1.0, -2.0, -9.0]
+base: {{xyz: [0.1, -0.2, 0.3], rpy: [10, -20, 30]}}
+parameters: {{L: 0.35, m: 1.2, h: L/2}}
+joints:
+  - {{name: a, type: revolute, theta: 15, d: 0.2, a: 0.05, alpha: 90, limits: [-90, 90],
+     link: {{mass: 2*m, com: [0.01, -h, 0.02], inertia: {{ixx: 0.03, iyy: 0.02, izz: 0.025, ixy: 0.001, ixz: -0.002, iyz: 0.003}}}}}}
+  - {{name: b, type: prismatic, theta: -30, d: 0.1, a: L, alpha: -45, limits: [0, 0.3],
+     link: {{mass: m, com: [-0.1, 0, 0.05], inertia: [[0.01, 0, 0.001], [0, 0.012, 0], [0.001, 0, 0.005]]}}}}
+  - {{name: c, type: revolute, theta: 0, d: 0, a: 0.2, alpha: 0,
+     link: {{pseudo_inertia: [[0.02, 0.001, 0, 0.05], [0.001, 0.01, 0, 0.01], [0, 0, 0.005, 0], [0.05, 0.01, 0, 0.8]]}}}}
+"""
+
+
+@pytest.mark.parametrize("convention", ["dh", "mdh"])
+def test_rtb_reads_every_field_of_a_robot_file(convention, tmp_path):
+    """Base, tilted gravity, degrees, expressions, θ and d offsets, products of inertia, a 3x3
+    inertia and a pseudo-inertia: rtb, reading the file itself, agrees with Pinocchio fed by
+    lagdyn's export, quantity by quantity."""
+    from reference import conformance as cf
+    path = tmp_path / f"rich_{convention}.yaml"
+    path.write_text(RICH.format(convention=convention), encoding="utf-8")
+    robot = lagdyn.load(path)
+    rt, pe = reference.engine("rtb", robot), reference.engine("pinocchio", robot)
+    assert f"{convention.upper()} rows" in rt.source
+    Q, QD, QDD = cf.sample_states(robot, 8, seed=4)
+    for i in range(8):
+        ours = cf.engine_values(pe, Q[i], QD[i], QDD[i])
+        ours["qdd"] = pe.forward_dynamics(Q[i], QD[i], ours["tau"])
+        bad = [f for f in cf.compare(robot, rt, Q[i], QD[i], QDD[i], "api", ours) if not f.ok]
+        assert not bad, [cf.pair_message(f, ("pinocchio", "rtb")) for f in bad]
+    T = rt.frame_pose(Q[3], "c")
+    np.testing.assert_allclose(T, robot.forward_kinematics(Q[3])[2], atol=1e-14)
+
+
+def test_rtb_needs_the_robot_file(load):
+    robot = load("course_rp")
+    memory = lagdyn.Robot(name=robot.name, joints=robot.joints, links=robot.links, g=robot.g,
+                          base=robot.base, source="", kind=robot.kind)
+    with pytest.raises(reference.EngineError, match="reads the robot file as written"):
+        reference.engine("rtb", memory)

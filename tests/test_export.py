@@ -24,6 +24,7 @@ from lagdyn.export import (MJCF_MIN_INERTIA, mjcf_floors, quat_from_matrix, rpy_
 from lagdyn.urdf import load_urdf
 from reference import conformance as cf
 from reference.cli import ENGINE_COMMANDS
+from checks import assert_conforms
 from strategies import configurations, examples, rotations, states
 
 DH = [n for n, kind in cf.suite_robots().items() if kind == "robot file"]
@@ -91,14 +92,14 @@ def test_lagdyn_reads_its_urdf_back(name, load, tmp_path):
 def test_engines_on_exported_urdf_robot_agree(name, load):
     """An exported URDF arm in the engines gives the dynamics of the original file."""
     robot = load(name)
-    engines = [reference.engine(e, robot, exported=True) for e in reference.ENGINES]
+    engines = [reference.engine(e, robot, exported=True) for e in reference.engines_for(robot)]
     assert all("exported by lagdyn" in e.source for e in engines)
 
     @settings(max_examples=examples(0.4))
     @given(states(robot))
     def check(state):
         for eng in engines:
-            cf.assert_conforms(robot, eng, *state)
+            assert_conforms(robot, eng, *state)
     check()
 
 
