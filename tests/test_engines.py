@@ -46,7 +46,7 @@ def test_each_engine_states_the_kinds_it_takes(load):
     assert reference.engines_for(urdf) == ["pinocchio", "mujoco", "drake"]
     assert all(reference.refusal(e, dh) is None for e in reference.ENGINES)
     why = reference.refusal("rtb", urdf)
-    assert "\n" not in why and "URDF reader gives wrong mass matrices" in why
+    assert "\n" not in why and "URDF reader is not used" in why
     with pytest.raises(reference.EngineError, match=f"^rtb: {urdf.source}: rtb does not take urdf robots"):
         reference.engine("rtb", urdf)
     for spec in REGISTRY:

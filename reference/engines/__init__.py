@@ -45,8 +45,9 @@ REGISTRY = (
     Spec("drake", "drake_engine", "DrakeEngine", ("dh", "mdh", "urdf"), ("pydrake",),
          {"mjcf": "lagdyn's MJCF robots are not wired to Drake's parser yet"}),
     Spec("rtb", "rtb_engine", "RtbEngine", ("dh", "mdh"), ("roboticstoolbox",),
-         {"urdf": "Robotics Toolbox's URDF reader gives wrong mass matrices (measured on panda and "
-                  "kinova); it reads DH and modified-DH robot files only",
+         {"urdf": "Robotics Toolbox's URDF reader is not used (wrong mass matrices measured on panda "
+                  "and kinova; it cannot resolve example-robot-data's package:// paths): this engine "
+                  "reads DH and modified-DH robot files only",
           "mjcf": "Robotics Toolbox reads DH and modified-DH robot files only"}),
 )
 SPECS = {s.name: s for s in REGISTRY}
