@@ -223,3 +223,23 @@ def test_conformance_table_is_current_and_within_the_bar():
         assert {(n, f"{a} vs {b}") for k, a in enumerate(takes) for b in takes[k + 1:]} <= seen
     for c in rows:
         assert float(c[3].split(" at ")[0]) <= 1e-10, c
+
+
+def test_the_command_reports_an_unexpected_discrepancy_instead_of_failing(tmp_path, monkeypatch):
+    """`lagdyn conformance` with an expected discrepancy that is not there: the table is written,
+    the finding is in it, the exit status is 1, and nothing raises."""
+    import argparse
+
+    from reference.commands import conformance as command
+    monkeypatch.setattr(cf, "suite_robots", lambda: {"pendulum": "robot file"})
+    monkeypatch.setattr(cf, "other_robots", lambda: {})
+    wrong = cf.Expected("pendulum", "mujoco", "no such error", "a cause that is not there",
+                        lambda robot, element: "")
+    monkeypatch.setattr(cf, "EXPECTED", [*cf.EXPECTED, wrong])
+    out = tmp_path / "table.md"
+    status = command.run(argparse.Namespace(samples=3, seed=0, out=out))
+    text = out.read_text(encoding="utf-8")
+    assert status == 1
+    assert "## Not as expected" in text and "expected to fail (no such error), but it loads" in text
+    assert "| pendulum | 1 | drake | M(q) |" in text and "| pendulum | rtb vs" not in text
+    assert "| pendulum | pinocchio vs rtb | M(q) |" in text

@@ -349,3 +349,14 @@ def test_rtb_needs_the_robot_file(load):
                           base=robot.base, source="", kind=robot.kind)
     with pytest.raises(reference.EngineError, match="reads the robot file as written"):
         reference.engine("rtb", memory)
+
+
+@pytest.mark.parametrize("name", ["puma560", "panda"])
+def test_drake_frame_poses_are_lagdyn_frames(name, load):
+    robot, eng = load(name), load(name, "drake")
+    q = robot.sample(1, seed=6)[0]
+    A0 = robot.forward_kinematics(q)
+    for i, link in enumerate(robot.links):
+        np.testing.assert_allclose(eng.frame_pose(q, link.name), A0[i], atol=1e-12)
+    with pytest.raises(KeyError):
+        eng.frame_pose(q, "no_such_link")
