@@ -360,3 +360,93 @@ def test_drake_frame_poses_are_lagdyn_frames(name, load):
         np.testing.assert_allclose(eng.frame_pose(q, link.name), A0[i], atol=1e-12)
     with pytest.raises(KeyError):
         eng.frame_pose(q, "no_such_link")
+
+
+# any robot file, read twice: by lagdyn's loader and by rtb's own reading of the rows
+def _robot_files():
+    from hypothesis import strategies as st
+    from strategies import rotations
+    real = lambda lo, hi: st.floats(lo, hi, allow_nan=False, allow_infinity=False, allow_subnormal=False)
+    moments = st.tuples(*[real(1e-4, 0.05)] * 3).map(                     # M positive definite, and
+        lambda t: np.array([t[1] + t[2], t[0] + t[2], t[0] + t[1]]))       # the triangle inequality holds
+    link = st.tuples(real(0.1, 5.0), st.tuples(*[real(-0.3, 0.3)] * 3), moments, rotations())
+    row = st.tuples(st.sampled_from(["revolute", "prismatic"]), real(-180, 180), real(-0.5, 0.5),
+                    real(-0.5, 0.5), real(-180, 180), link)
+    return st.tuples(st.sampled_from(["dh", "mdh"]), st.sampled_from(["deg", "rad"]),
+                     st.lists(row, min_size=1, max_size=4), st.tuples(*[real(-10, 10)] * 3),
+                     st.tuples(*[real(-1, 1)] * 3), st.tuples(*[real(-180, 180)] * 3))
+
+
+def _yaml(convention, angles, rows, g, xyz, rpy) -> str:
+    unit = 1.0 if angles == "deg" else np.pi / 180          # the strategy draws degrees
+    num = lambda x: repr(float(x))
+    out = [f"name: drawn", f"convention: {convention}", f"angles: {angles}",
+           f"gravity: [{', '.join(map(num, g))}]",
+           f"base: {{xyz: [{', '.join(map(num, xyz))}], rpy: [{', '.join(num(x * unit) for x in rpy)}]}}", "joints:"]
+    for i, (kind, theta, d, a, alpha, (m, c, p, R)) in enumerate(rows):
+        I = R @ np.diag(p) @ R.T
+        out += [f"  - name: j{i}", f"    type: {kind}", f"    theta: {num(theta * unit)}", f"    d: {num(d)}",
+                f"    a: {num(a)}", f"    alpha: {num(alpha * unit)}",
+                "    limits: [-1.0, 1.0]" if kind == "revolute" else "    limits: [0.0, 0.5]",
+                f"    link: {{mass: {num(m)}, com: [{', '.join(map(num, c))}], "
+                f"inertia: [{', '.join('[' + ', '.join(map(num, r)) + ']' for r in I)}]}}"]
+    return "\n".join(out) + "\n"
+
+
+def test_rtb_reads_any_robot_file_as_lagdyn_does(tmp_path_factory):
+    """Drawn robot files (dh/mdh, deg/rad, θ and d offsets, base, gravity, full inertia tensors):
+    lagdyn's model and rtb's, built from the rows independently, agree quantity by quantity."""
+    from hypothesis import given, settings
+    from reference import conformance as cf
+    from strategies import examples
+    folder = tmp_path_factory.mktemp("drawn")
+
+    @settings(max_examples=examples(0.2))
+    @given(_robot_files())
+    def check(drawn):
+        path = folder / "drawn.yaml"
+        path.write_text(_yaml(*drawn), encoding="utf-8")
+        robot = lagdyn.load(path)
+        eng = reference.engine("rtb", robot)
+        Q, QD, QDD = cf.sample_states(robot, 3, seed=2)
+        for i in range(3):
+            bad = [f.message() for f in cf.compare(robot, eng, Q[i], QD[i], QDD[i]) if f.error > DRAWN_BAR]
+            assert not bad, "\n".join(bad) + "\n" + path.read_text()
+    check()
+
+
+# Drawn robots put centres of mass near joint axes, where an entry of M is a small difference of
+# m r² terms (measured: M₁₁ = 5.3e-4 kg·m² from terms of 7.7e-2, relative rounding 1.1e-12 of
+# |M|). The acceptance bar, 1e-10, is above that rounding and far below any misreading (≥ 1e-3).
+DRAWN_BAR = 1e-10
+
+
+@pytest.mark.parametrize("convention", ["dh", "mdh"])
+def test_rtb_compiled_rne_is_wrong_for_a_prismatic_first_joint(convention, tmp_path):
+    """RTB 1.5's compiled RNE mis-handles a prismatic first joint (the drawn files above found
+    it); the engine uses rne_python there and agrees with the closed form. Should RTB fix it,
+    this test fails, and the workaround in rtb_engine.py can go."""
+    path = tmp_path / "slide.yaml"
+    path.write_text(f"""name: slide
+convention: {convention}
+gravity: [0.3, 1.0, -9.4]
+joints:
+  - {{name: s, type: prismatic, theta: 0.3, a: 0.2, alpha: 0.5, d: 0.1, limits: [0, 1],
+     link: {{mass: 2.0, com: [0.1, 0.2, 0.1], inertia: {{ixx: 0.01, iyy: 0.01, izz: 0.01}}}}}}
+  - {{name: r, type: revolute, d: 0.1, a: 0.2, alpha: 0.5, theta: 0.2,
+     link: {{mass: 1.0, com: [0.1, 0, 0.1], inertia: {{ixx: 0.01, iyy: 0.01, izz: 0.01}}}}}}
+""", encoding="utf-8")
+    robot = lagdyn.load(path)
+    eng = reference.engine("rtb", robot)
+    assert not eng.compiled and any("rne_python" in w for w in eng.warnings)
+    q, z = np.array([0.2, 0.3]), np.zeros(2)
+    M = np.array([eng.model.rne(q, z, e, gravity=[0, 0, 0]) for e in np.eye(2)]).T
+    G = eng.model.rne(q, z, z)
+    right = eng.mass_matrix(q), eng.gravity(q)
+    assert np.abs(M - right[0]).max() > 1e-3 or np.abs(G - right[1]).max() > 1e-3     # compiled: wrong
+    assert eng.mass_matrix(q)[0, 0] == pytest.approx(3.0, rel=1e-14)           # both masses slide
+    axis = [0, 0, 1] if convention == "dh" else [0, -np.sin(0.5), np.cos(0.5)]   # joint 1's, frame 0
+    assert eng.gravity(q)[0] == pytest.approx(-3.0 * np.dot([0.3, 1.0, -9.4], axis), rel=1e-14)
+    np.testing.assert_allclose(eng.mass_matrix(q), robot.mass_matrix(q), rtol=0, atol=1e-14)
+    with pytest.raises(NotImplementedError):
+        eng.coriolis_matrix(q, q)

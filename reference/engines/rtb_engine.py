@@ -30,7 +30,17 @@ Conventions, each checked by experiment against closed forms (tests/test_engines
   lagdyn's Σ_m h_ikm q̇_m to 4e-16 on every bundled robot), offered as `coriolis_matrix`; the
   vector C(q, q̇) is taken from `rne` as above.
 - `accel()` fails on a one-joint robot (NumPy LinAlgError: it inverts a 1-D array), so q̈ is
-  M⁻¹(τ − C − G) from RTB's own `inertia`, `rne` and `gravload`, solved here.
+  M⁻¹(τ − C − G) from RTB's own `inertia`, `rne` and `gravload`, solved here (by least
+  squares where M is singular, a joint that moves no inertia: q̈ is then not determined, and
+  conformance compares q̈ only where cond(M) ≤ COND_MAX).
+- RTB's compiled RNE (`rne`, and `inertia`, `coriolis`, `gravload` built on it) is wrong for a
+  robot whose *first* joint is prismatic (measured, RTB 1.5, found by the drawn robot files of
+  tests/test_engines.py: in modified DH M₁₁ = 0 for a prismatic first joint moving 3 kg, and M
+  not symmetric; in standard DH G₁ = 28.45 N where the weight along the joint is 3 kg × 9.4 =
+  28.2 N; `rne_python` gives 3 kg and 28.2 N, as lagdyn and Pinocchio do; a prismatic joint
+  further down the chain is right). For such a robot the engine uses `rne_python` for every
+  quantity (M column by column, M e_j = τ(q, 0, e_j) without gravity), offers no Coriolis
+  matrix, and says so in `warnings`.
 - URDF robots are refused (the registry, reference/engines/__init__.py): RTB's URDF reader gives
   wrong mass matrices (measured on panda and kinova).
 """
@@ -159,6 +169,11 @@ class RtbEngine(Engine):
         self.source = (f"{data.get('convention', 'dh').upper()} rows of the robot file as written, "
                        "via roboticstoolbox.DHRobot")
         self._match_joints({n: (i, 1, i) for i, n in enumerate(names)}, len(names), file)
+        # convention: RTB's compiled RNE is wrong when the first joint is prismatic
+        self.compiled = not self.model.links[0].isprismatic
+        if not self.compiled:
+            self.warnings.append("RTB's Python RNE (rne_python) used throughout: its compiled RNE "
+                                 "is wrong for a robot whose first joint is prismatic")
 
     def to_engine_q(self, q) -> np.ndarray:
         q = np.asarray(q, float)
@@ -166,30 +181,46 @@ class RtbEngine(Engine):
         out[..., self._iq] = q
         return out
 
+    def _rne(self, q, qd, qdd, gravity=None):
+        """τ by RTB's recursive Newton–Euler in engine order (the robot's gravity unless given)."""
+        rne = self.model.rne if self.compiled else self.model.rne_python
+        return np.asarray(rne(q, qd, qdd, gravity=gravity), float).reshape(-1)
+
     def _mass_matrix(self, q):
-        M = self.model.inertia(self.to_engine_q(q))
+        qe, n = self.to_engine_q(q), self.robot.dof
+        if self.compiled:
+            M = self.model.inertia(qe)
+        else:                              # M e_j = τ(q, 0, e_j) without gravity, column by column
+            M = np.array([self._rne(qe, np.zeros(n), e, NO_GRAVITY) for e in np.eye(n)]).T
         return M[np.ix_(self._iv, self._iv)]
 
     def _coriolis(self, q, qd):
         n = self.robot.dof
-        tau = self.model.rne(self.to_engine_q(q), self.to_engine_v(qd), np.zeros(n), gravity=NO_GRAVITY)
+        tau = self._rne(self.to_engine_q(q), self.to_engine_v(qd), np.zeros(n), NO_GRAVITY)
         return self.from_engine_v(tau)
 
     def _gravity(self, q):
-        return self.from_engine_v(self.model.gravload(self.to_engine_q(q)))
+        qe, n = self.to_engine_q(q), self.robot.dof
+        G = self.model.gravload(qe) if self.compiled else self._rne(qe, np.zeros(n), np.zeros(n))
+        return self.from_engine_v(G)
 
     def _inverse_dynamics(self, q, qd, qdd):
-        tau = self.model.rne(self.to_engine_q(q), self.to_engine_v(qd), self.to_engine_v(qdd))
-        return self.from_engine_v(tau)
+        return self.from_engine_v(self._rne(self.to_engine_q(q), self.to_engine_v(qd), self.to_engine_v(qdd)))
 
     def _coriolis_matrix(self, q, qd):
+        if not self.compiled:
+            raise NotImplementedError("rtb offers no Coriolis matrix for this robot (its compiled "
+                                      "RNE is wrong for it, and coriolis() uses it)")
         C = self.model.coriolis(self.to_engine_q(q), self.to_engine_v(qd))
         return np.asarray(C)[np.ix_(self._iv, self._iv)]
 
     def _forward_dynamics(self, q, qd, tau):
         # RTB's accel() inverts a 1-D array on a one-joint robot: solve with its own M, C, G
         M, C, G = self._mass_matrix(q), self._coriolis(q, qd), self._gravity(q)
-        return np.linalg.solve(M, np.asarray(tau, float) - C - G)
+        try:
+            return np.linalg.solve(M, np.asarray(tau, float) - C - G)
+        except np.linalg.LinAlgError:      # M singular (a joint that moves no inertia): q̈ undetermined
+            return np.linalg.lstsq(M, np.asarray(tau, float) - C - G, rcond=None)[0]
 
     def frame_pose(self, q, name: str) -> np.ndarray:
         """⁰T of link frame `name` (the link or the joint moving it) at configuration q, 4x4."""
