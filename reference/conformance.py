@@ -35,7 +35,8 @@ Expected discrepancies (`EXPECTED`) are robot × engine pairs where an engine ca
 robot as its file gives it; each names its cause and a check that the cause is really there.
 An engine that does not take a robot's kind at all (rtb and URDF robots) says why itself
 (`reference.engines.refusal`). Engines are also compared with each other, pairwise, on the same
-states (`Pair`): the same quantities, scales and RTOL, engine A in the place of lagdyn.
+states (`pairs`, rows with `pair` set): the same quantities, scales and RTOL, engine A in the
+place of lagdyn.
 """
 from __future__ import annotations
 

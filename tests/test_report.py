@@ -19,6 +19,7 @@ import reference
 from lagdyn.cli import COMMANDS, run as cli_run
 from lagdyn.export import MJCF_MIN_INERTIA
 from reference.cli import ENGINE_COMMANDS
+from reference.commands.report import ENGINES as REPORTED     # the engines the report uses
 from reference.report import render, schema, validate, write, write_atomic
 from reference.report import plots as plots_module
 from reference.report import render_html as render_html_module
@@ -113,7 +114,7 @@ def test_report_json_follows_the_schema(default_run):
         assert data["dof"] == len(data["joint_names"]) == lagdyn.load(name).dof
         assert data["pass"] is True and data["failures"] == []
         for k in ("M", "C", "G", "tau"):
-            for e in reference.ENGINES:
+            for e in REPORTED:
                 row = data["quantities"][k][e]
                 assert row["pass"] and row["max_rel"] <= data["tolerance"]
                 assert set(row["worst"]) >= {"q", "qd", "qdd", "index"}
@@ -170,7 +171,7 @@ def test_worst_case_is_where_the_error_is(default_run):
     for k, f in (("M", lambda x, w: x.mass_matrix(w["q"])),
                  ("C", lambda x, w: x.coriolis(w["q"], w["qd"])),
                  ("tau", lambda x, w: x.inverse_dynamics(w["q"], w["qd"], w["qdd"]))):
-        for name in reference.ENGINES:
+        for name in REPORTED:
             row = data["quantities"][k][name]
             w = {key: np.array(v) if v is not None else None for key, v in row["worst"].items()}
             idx = tuple(row["worst"]["index"])
@@ -186,7 +187,7 @@ def test_course_example_matches_the_closed_form(default_run):
     data = read(default_run[0] / "course_rp")
     m1, L1, m2 = 2.0, 0.5, 1.5
     for route in (data["quantities"], data["routes"]["lagrange_euler"]["quantities"]):
-        for name in reference.ENGINES:
+        for name in REPORTED:
             w = route["M"][name]["worst"]
             d2 = w["q"][1]
             closed = np.array([[m1 * L1 ** 2 + m2 * d2 ** 2, 0], [0, m2]])
@@ -233,7 +234,7 @@ def test_junit_has_a_testcase_per_quantity_and_engine(bad_inertia):
     suite = ET.parse(d / "junit.xml").getroot().find("testsuite")
     cases = {c.get("name"): c for c in suite.findall("testcase")}
     for k in ("M", "C", "G", "tau"):
-        for e in reference.ENGINES:
+        for e in REPORTED:
             case = cases[f"lagdyn.{k}.{e}"]
             assert (case.find("failure") is not None) == (e == "mujoco")
     rows = [r for q in [data["quantities"], *(v["quantities"] for v in data["routes"].values())]
