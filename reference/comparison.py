@@ -48,6 +48,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from itertools import combinations
 
 import numpy as np
 
@@ -250,16 +251,26 @@ class Verdict:
         return {"kind": self.kind, "odd": self.odd, "text": self.text, "cause": self.cause}
 
 
-def verdict(agree: dict[tuple[str, str], bool], causes: dict[str, str] | None = None) -> Verdict:
+def verdict(agree: dict[tuple[str, str], bool], causes: dict[str, str] | None = None,
+            via_export=()) -> Verdict:
     """Who is the odd one out, from which pairs agree: {(a, b): a and b agree} over lagdyn and the
     engines (a pair not in the table was not compared). One party is named when it disagrees with
     every other it was compared with, at least two others remain, and those all agree with each
-    other; `causes` gives an engine's documented cause, added to its verdict."""
+    other; `causes` gives an engine's documented cause, added to its verdict.
+
+    `via_export`: the engines that saw the robot only through lagdyn's export (a DH robot file in
+    Pinocchio, MuJoCo or Drake). They share lagdyn's reading of the file, so on the reading they
+    are no independent votes: when they agree with lagdyn and every engine that read the file
+    itself disagrees with lagdyn (and those agree with each other), the reading is what differs,
+    and the verdict names lagdyn."""
     table = {frozenset(p): bool(ok) for p, ok in agree.items() if p[0] != p[1]}
     seen = list(dict.fromkeys(x for p in agree for x in p))          # the table's order
     parties = [LAGDYN] * (LAGDYN in seen) + [x for x in seen if x != LAGDYN]
     if all(table.values()):
         return Verdict(AGREE, None, _and(parties) + " agree" if len(parties) > 1 else "nothing to compare")
+    reading = _reading_differs(table, parties, [x for x in parties if x in set(via_export)])
+    if reading:
+        return reading
     for x in parties:
         others = [y for y in parties if y != x]
         against = [table[frozenset((x, y))] for y in others if frozenset((x, y)) in table]
@@ -273,6 +284,27 @@ def verdict(agree: dict[tuple[str, str], bool], causes: dict[str, str] | None = 
     split = [" vs ".join(sorted(p, key=parties.index)) for p, ok in table.items() if not ok]
     return Verdict(NO_MAJORITY, None, "no majority (" + ", ".join(split) + " disagree"
                    + (", and no third computes it)" if len(parties) == 2 else ")"))
+
+
+def _reading_differs(table: dict, parties: list[str], fed: list[str]) -> Verdict | None:
+    """The verdict "lagdyn's reading of the file differs", or None (see verdict's via_export)."""
+    readers = [x for x in parties if x != LAGDYN and x not in fed]
+    if LAGDYN not in parties or not fed or not readers:
+        return None
+
+    def all_(pairs, ok):
+        found = [table.get(frozenset(p)) for p in pairs]
+        return bool(found) and all(f is ok for f in found)
+
+    bloc = [LAGDYN] + fed
+    if not (all_(combinations(bloc, 2), True) and all_([(LAGDYN, r) for r in readers], False)
+            and (len(readers) == 1 or all_(combinations(readers, 2), True))):
+        return None
+    one = len(readers) == 1
+    return Verdict(LAGDYN_ODD, LAGDYN,
+                   f"lagdyn's reading of the file disagrees with {_and(readers)}, the "
+                   f"engine{'' if one else 's'} that read{'s' if one else ''} the file {'itself' if one else 'themselves'}; "
+                   f"{_and(fed)} read{'s' if len(fed) == 1 else ''} lagdyn's export and agree{'s' if len(fed) == 1 else ''} with lagdyn")
 
 
 def _and(names: list[str]) -> str:

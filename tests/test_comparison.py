@@ -66,6 +66,28 @@ def test_four_parties():
     assert cmp.verdict(split).kind == "no_majority"
 
 
+def test_engines_fed_by_the_export_do_not_outvote_the_engine_that_reads_the_file():
+    """A DH robot: pinocchio, mujoco and drake see lagdyn's export, rtb the file. When only rtb
+    disagrees, the reading is what differs, and lagdyn is named; without via_export the plain
+    majority would name rtb."""
+    engines = ("pinocchio", "mujoco", "drake", "rtb")
+    parties = (L, *engines)
+    only_rtb = {(a, b): "rtb" not in (a, b) for i, a in enumerate(parties) for b in parties[i + 1:]}
+    fed = ("pinocchio", "mujoco", "drake")
+    v = cmp.verdict(only_rtb, via_export=fed)
+    assert (v.kind, v.odd) == ("lagdyn", "lagdyn")
+    assert v.text == ("lagdyn's reading of the file disagrees with rtb, the engine that reads the "
+                      "file itself; pinocchio, mujoco and drake read lagdyn's export and agree with lagdyn")
+    assert cmp.verdict(only_rtb).odd == "rtb"
+    # an export-fed engine that disagrees with lagdyn breaks the bloc: an ordinary majority
+    mujoco_too = {p: ok and "mujoco" not in p for p, ok in only_rtb.items()}
+    mujoco_too[("mujoco", "rtb")] = True
+    assert cmp.verdict(mujoco_too, via_export=fed).kind == "no_majority"
+    # lagdyn odd against everyone is still lagdyn, whatever the readers
+    lag = {(a, b): L not in (a, b) for i, a in enumerate(parties) for b in parties[i + 1:]}
+    assert cmp.verdict(lag, via_export=fed).text == "lagdyn disagrees with every engine"
+
+
 def test_no_majority():
     everyone = table((L, "pinocchio", False), (L, "mujoco", False), ("pinocchio", "mujoco", False))
     v = cmp.verdict(everyone)

@@ -172,3 +172,24 @@ def test_every_export_fed_engine_reads_lagdyn_and_rtb_the_file(robots):
     for name in EXPORT_FED:
         assert "exported by lagdyn.export" in reference.engine(name, robot).source
     assert "as written" in reference.engine(DH_NATIVE, robot).source
+    assert all(reference.engine(name, robot).via_export for name in EXPORT_FED)
+    assert not reference.engine(DH_NATIVE, robot).via_export
+
+
+@pytest.mark.parametrize("what", ["joint transform moved 5 cm", "modified DH read as standard DH"])
+def test_the_reports_verdict_names_lagdyn(what, robots):
+    """The report, with all four engines, blames lagdyn's reading of the file: the engines fed by
+    the export agree with the mistaken lagdyn, the one that reads the file disagrees, and votes
+    that share lagdyn's reading do not outvote it (reference.comparison.verdict, via_export)."""
+    from reference.report.run import build
+    plant, name = MISTAKES[what]
+    data = build(plant(robots[name]), samples=8, seed=0).data
+    for k, v in data["verdicts"]["lagdyn"].items():      # every quantity the mistake changes
+        if data["quantities"][k][DH_NATIVE]["pass"]:
+            assert v["kind"] == "agree", (k, v)
+            continue
+        assert v["kind"] == "lagdyn" and v["odd"] == "lagdyn", (k, v)
+        assert v["text"].startswith("lagdyn's reading of the file disagrees with rtb"), v["text"]
+    assert data["verdicts"]["lagdyn"]["M"]["kind"] == data["verdicts"]["lagdyn"]["tau"]["kind"] == "lagdyn"
+    right = build(robots[name], samples=8, seed=0).data          # the file as lagdyn reads it
+    assert all(v["kind"] == "agree" for v in right["verdicts"]["lagdyn"].values())

@@ -422,7 +422,8 @@ def test_an_interrupted_write_leaves_no_half_written_file(previous, tmp_path, mo
 
 def test_romeo_small_fails_on_mujoco_and_names_the_link(tmp_path):
     """example-robot-data's romeo_small: inertias that break the triangle inequality, which
-    MuJoCo refuses; the report names the link, and lagdyn's reading of the file shows the cause."""
+    MuJoCo refuses and Drake would silently replace (its engine refuses); the report names the
+    link, and lagdyn's reading of the file shows the cause."""
     assert lagdyn_cli("report", "romeo_small", "--samples", "5", "--out", tmp_path, "--format", "json") == 1
     data = read(tmp_path / "romeo_small")
     error = data["engines"]["mujoco"]["error"]
@@ -430,7 +431,10 @@ def test_romeo_small_fails_on_mujoco_and_names_the_link(tmp_path):
     assert "inertia must satisfy A + B >= C" in error
     assert any(f"link '{link}'" in w and "triangle inequality" in w for w in data["model"]["warnings"])
     assert all(data["quantities"][k]["pinocchio"]["pass"] for k in ("M", "C", "G", "tau"))
-    assert data["failures"] == [f"mujoco could not load the robot: {error}"]
+    drake_error = data["engines"]["drake"]["error"]       # Drake would replace that inertia
+    assert f"link '{link}'" in drake_error and "triangle inequality" in drake_error
+    assert data["failures"] == [f"mujoco could not load the robot: {error}",
+                                f"drake could not load the robot: {drake_error}"]
 
 
 # -- the terminal summary and --help ------------------------------------------------------------

@@ -26,6 +26,7 @@ class Engine:
         self.robot = robot
         self.warnings: list[str] = []
         self.source = ""
+        self.via_export = False           # True: the engine sees lagdyn's export, not the file
         self.model = self.data = None
 
     # -- joint order ---------------------------------------------------------------

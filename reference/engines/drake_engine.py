@@ -160,6 +160,7 @@ class DrakeEngine(Engine):
                 text = to_urdf(robot)
                 models = parser.AddModelsFromString(text, "urdf")
                 self.source = "URDF exported by lagdyn.export.to_urdf via Drake's Parser"
+                self.via_export = True
             if len(models) != 1:
                 raise ValueError(f"expected one model, got {len(models)}")
             model = models[0]

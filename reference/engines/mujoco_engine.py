@@ -119,6 +119,7 @@ class MujocoEngine(Engine):
                 from lagdyn.export import to_mjcf
                 text = to_mjcf(robot)
                 self.source = "MJCF exported by lagdyn.export.to_mjcf"
+                self.via_export = True
             self.model = _compile(text, self.warnings)
         except (ValueError, ET.ParseError, OSError) as e:
             raise EngineError(self.name, file, f"cannot compile the model ({e})") from None

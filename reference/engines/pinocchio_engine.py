@@ -33,6 +33,7 @@ class PinocchioEngine(Engine):
                 from lagdyn.export import to_urdf
                 self.model = pin.buildModelFromXML(to_urdf(robot))
                 self.source = "URDF exported by lagdyn.export.to_urdf via pinocchio.buildModelFromXML"
+                self.via_export = True
         except (RuntimeError, ValueError) as e:
             raise EngineError(self.name, file, f"cannot build the model ({e})") from None
         self.model.gravity = pin.Motion(np.asarray(robot.g, float), np.zeros(3))

@@ -320,12 +320,13 @@ def load_engines(robot: Robot, names) -> tuple[dict, dict]:
             continue
         loaded[name] = eng
         info[name] = {"loaded": True, "version": eng.version, "source": eng.source,
-                      "warnings": list(eng.warnings), "error": None}
+                      "via_export": eng.via_export, "warnings": list(eng.warnings), "error": None}
     return loaded, info
 
 
 def _not_loaded(name: str, error: str) -> dict:
-    return {"loaded": False, "version": _engine_version(name), "source": None, "warnings": [], "error": error}
+    return {"loaded": False, "version": _engine_version(name), "source": None, "via_export": False,
+            "warnings": [], "error": error}
 
 
 class Rows:
@@ -391,12 +392,13 @@ def verdicts(rows: Rows) -> dict:
             if row and row["max_rel"] is not None:
                 pairs[(k, a, b)] = row["pass"]
     causes = {n: "; ".join(rows.info[n]["warnings"]) for n in names if rows.info[n]["warnings"]}
+    fed = [n for n in names if rows.info[n]["via_export"]]      # they share lagdyn's reading
     out = {}
     for route in LAGDYN_ROUTES:
         for k, per in rows.routes.get(route, {}).items():
             table = {(cmp.LAGDYN, n): r["pass"] for n, r in per.items() if n in names and r["max_rel"] is not None}
             table.update({(a, b): ok for (kk, a, b), ok in pairs.items() if kk == k})
-            v = cmp.verdict(table, causes)
+            v = cmp.verdict(table, causes, fed)
             out.setdefault(route, {})[k] = {**v.as_dict(), "agree": {
                 (pair_name(b, a) if a == cmp.LAGDYN else pair_name(a, b)): ok for (a, b), ok in table.items()}}
     return out
