@@ -1,0 +1,1 @@
+from .run import DEFAULT_TOLERANCE, Comparison, compare

@@ -1,0 +1,344 @@
+"""`compare(a, b)`: do two descriptions describe the same robot, and if not, where do they differ.
+
+Steps (docs/compare.md):
+1. match.py: joints matched (by order along the chains, or by names), the sign and zero offset of
+   each joint found from the kinematics, the two bases aligned (Kabsch on joint-axis points and
+   directions); B1 = B in A's joint order, zero and world.
+2. The axes of both over sampled states: the first joint whose axis differs, by how much.
+3. dynamics.py: B2 = B1 with link frames placed like A's; joint by joint and link by link the
+   physical differences (axis, placement; mass, centre of mass, inertia about it).
+4. Each difference alone on A (a hybrid robot): its effect on M, C, G, τ over the samples, and
+   whether the regressor lets it change τ at all (its projection on the base parameters).
+5. The verdict: "same robot", "same dynamics, different descriptions", or "different" with the
+   differences that change τ, largest first.
+"""
+from __future__ import annotations
+
+import dataclasses
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+import lagdyn
+from lagdyn import regressor as reg
+from lagdyn import transforms as tf
+from lagdyn.model import Robot
+
+from . import dynamics as dy
+from . import match as mt
+
+DEFAULT_TOLERANCE = 1e-9        # relative: lengths to the arm's size, masses to the largest, ...
+KINEMATIC_STATES = 64           # states at which the axes are compared
+BASE_PARAMETER_STATES = 100     # states stacked for the base parameters
+VERDICT_ITEMS = 5               # differences named in the verdict line
+SAME_ROBOT, SAME_DYNAMICS, DIFFERENT = "same robot", "same dynamics, different descriptions", "different"
+
+
+@dataclass
+class Comparison:
+    """compare.json's content (`data`) and what the picture is drawn from."""
+    data: dict
+    A: Robot = None
+    B1: Robot = None
+    states: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))
+
+    @property
+    def same_dynamics(self) -> bool:
+        return self.data["verdict"]["status"] != DIFFERENT
+
+
+def _load(x, what):
+    if isinstance(x, Robot):
+        return x
+    return lagdyn.load(x)
+
+
+def _wrap(x, kind):
+    """An offset in (−π, π] for a revolute joint."""
+    if kind != "revolute":
+        return float(x)
+    w = float(np.angle(np.exp(1j * x)))
+    return np.pi if w <= -np.pi + 1e-12 else w
+
+
+def _fmt_len(x):
+    return f"{x * 1e3:.4g} mm"
+
+
+def _vec(v):
+    return [float(x) for x in v]
+
+
+def compare(a, b, *, joints: dict | None = None, samples: int = 1000, seed: int = 0,
+            tolerance: float = DEFAULT_TOLERANCE, command: str = "") -> Comparison:
+    """Compare robot `a` (the reference) with robot `b`: Robots, paths or names `lagdyn.load`
+    takes. `joints` maps names of A's joints to B's ({} or None: by order along the chains)."""
+    if not isinstance(samples, (int, np.integer)) or samples < 1:
+        raise ValueError(f"samples must be a whole number ≥ 1, got {samples!r}")
+    if not tolerance > 0:
+        raise ValueError(f"tolerance must be > 0, got {tolerance!r}")
+    t0 = time.perf_counter()
+    A, B = _load(a, "A"), _load(b, "B")
+    m = mt.match(A, B, joints, seed=seed)
+    B1 = m.B1
+    B2, H = dy.common_frames(A, B1)
+    L = mt.size(A)
+    n = A.dof
+    order = mt.topological(A)
+    jn = A.joint_names
+    bn = [B.joint_names[p] for p in m.perm]
+    ln = [l.name for l in A.links]
+    lbn = [B.links[p].name for p in m.perm]
+
+    states = reg.random_states(A, samples, seed)
+    ref = dy.values(A, states)
+    sc = dy.scales(ref)
+    overall = dy.effect(ref, dy.values(B1, states), sc)
+    consistency = dy.effect(dy.values(B1, states), dy.values(B2, states), sc)
+    bp = reg.base_parameters(A, BASE_PARAMETER_STATES, seed)
+    piA = reg.parameters(A)
+
+    def measure(robot):
+        e = dy.effect(ref, dy.values(robot, states), sc)
+        return e, max(e.values())
+
+    # -- kinematics over sampled states ---------------------------------------------------------
+    qk = np.vstack([mt.zero(A), states[0][:KINEMATIC_STATES - 1]])
+    pa, da = mt.lines(A, qk)
+    pb, db = mt.lines(B1, qk)
+    aa, ab = mt.anchors(A, pa, da), mt.anchors(B1, pb, db)
+    wdist = mt.line_distance(aa, da, ab, db).max(axis=0)
+    wang = mt.angle_between(da, db).max(axis=0)
+    len_tol, ang_tol = tolerance * L, tolerance
+    kin_joints, diffs, desc = [], [], []
+    first = None
+    displacement = {}
+    for i in order:
+        lang, ldist, ldisp = dy.joint_line_local(A, B2, H, i)
+        displacement[i] = ldisp
+        off = _wrap(m.offset[i], A.joints[i].type)
+        kinds = []
+        if m.sign[i] < 0:
+            kinds.append("sign")
+        if lang > ang_tol:
+            kinds.append("axis")
+        if ldist > len_tol:
+            kinds.append("placement")
+        if abs(off) > (ang_tol if A.joints[i].type == "revolute" else len_tol):
+            kinds.append("offset")
+        row = {"joint": jn[i], "joint_b": bn[i], "type": A.joints[i].type, "sign": int(m.sign[i]),
+               "offset": off, "offset_determined": bool(m.determined[i]),
+               "world_angle": float(wang[i]), "world_distance": float(wdist[i]),
+               "local_angle": lang, "local_distance": ldist, "differs": kinds}
+        kin_joints.append(row)
+        moved = wang[i] > ang_tol or wdist[i] > len_tol or m.sign[i] < 0
+        if first is None and (moved or set(kinds) - {"offset"}):
+            first = {"joint": jn[i], "kinds": [k for k in kinds if k != "offset"] or ["placement upstream"],
+                     "angle": float(wang[i]), "distance": float(wdist[i])}
+        parent_link = ln[A.joints[i].parent] if A.joints[i].parent >= 0 else "base"
+        unit = "rad" if A.joints[i].type == "revolute" else "m"
+        if "offset" in kinds:
+            shifted = dy.robot_with(A, joints={i: dataclasses.replace(
+                A.joints[i], pre=A.joints[i].pre @ tf.motion(A.joints[i].type, A.joints[i].axis, off))})
+            e, mx = measure(shifted)
+            value = (f"{off:+.6g} rad ({np.degrees(off):+.4g}°)" if unit == "rad" else f"{off:+.6g} m")
+            desc.append(_item("offset", "joint", jn[i], bn[i], "zero", 0.0, off, off, e, mx, False, None,
+                              f"zero of joint '{jn[i]}'{_also(bn[i], jn[i])}: q_B = q_A {value}"
+                              + ("" if m.determined[i] else " (nothing beyond the joint fixes it)")))
+        if "sign" in kinds:
+            flipped = dy.robot_with(A, joints={i: dataclasses.replace(
+                A.joints[i], axis=-np.asarray(A.joints[i].axis, float))})
+            e, mx = measure(flipped)
+            diffs.append(_item("sign", "joint", jn[i], bn[i], "rotation sign", 1, -1, -2, e, mx, True, None,
+                               f"joint '{jn[i]}'{_also(bn[i], jn[i])}: "
+                               f"{'rotation' if unit == 'rad' else 'motion'} reversed (its axis points the "
+                               "other way: q_B = −q_A)"))
+        if "axis" in kinds or "placement" in kinds:
+            e, mx = measure(dy.robot_with(A, joints={i: B2.joints[i]}))
+            if "axis" in kinds:
+                diffs.append(_item("axis", "joint", jn[i], bn[i], "axis direction", 0.0, lang, lang, e, mx,
+                                   mx > tolerance, None,
+                                   f"joint '{jn[i]}'{_also(bn[i], jn[i])}: axis direction differs by "
+                                   f"{np.degrees(lang):.4g}° (relative to '{parent_link}')"))
+            if "placement" in kinds:
+                diffs.append(_item("placement", "joint", jn[i], bn[i], "axis placement", 0.0, ldist, ldist, e,
+                                   mx, mx > tolerance, None,
+                                   f"joint '{jn[i]}'{_also(bn[i], jn[i])}: axis placed {_fmt_len(ldist)} "
+                                   f"away on '{parent_link}' (a link length or offset)"))
+
+    # -- gravity and base -------------------------------------------------------------------
+    gA, gB = np.asarray(A.g, float), np.asarray(B1.g, float)
+    gscale = max(np.linalg.norm(gA), np.linalg.norm(gB), 1e-300)
+    if np.linalg.norm(gA - gB) > tolerance * gscale:
+        e, mx = measure(dy.robot_with(A, g=gB))
+        diffs.append(_item("gravity", "robot", "gravity", "gravity", "g", _vec(gA), _vec(gB),
+                           float(np.linalg.norm(gA - gB)), e, mx, mx > tolerance, None,
+                           f"gravity in the aligned base: {_vec(np.round(gA, 6))} vs {_vec(np.round(gB, 6))} m/s²"))
+    Ra = m.align[:3, :3]
+    rot = float(np.arctan2(np.linalg.norm([Ra[2, 1] - Ra[1, 2], Ra[0, 2] - Ra[2, 0], Ra[1, 0] - Ra[0, 1]]) / 2,
+                           (np.trace(Ra) - 1) / 2))
+    shift = float(np.linalg.norm(m.align[:3, 3]))
+    if rot > ang_tol or shift > len_tol:
+        desc.append(_item("base", "robot", "base", "base", "placement of the base", 0.0, rot, rot,
+                          {k: 0.0 for k in dy.QUANTITIES}, 0.0, False, None,
+                          f"the bases differ by a turn of {np.degrees(rot):.4g}° and a shift of "
+                          f"{_fmt_len(shift)} (aligned before comparing)"))
+
+    # -- links --------------------------------------------------------------------------------
+    WA, W2 = A.forward_kinematics(mt.zero(A)), B2.forward_kinematics(mt.zero(B2))
+    mscale = max(max(l.mass for l in A.links), 1e-300)
+    iscale = max(max(float(np.abs(l.inertia).max()) for l in A.links), mscale * L * L * 1e-6, 1e-300)
+    link_rows = []
+    mass_items = {}
+    for i in order:
+        la, lb = A.links[i], B2.links[i]
+        ma, ca, Ia = dy.world_inertia(A, i, WA[i])
+        mb, cb, Ib = dy.world_inertia(B2, i, W2[i])
+        # the differences in the link's own frame (the same convention in A and B2): a body that
+        # an upstream placement moved is not a difference of that body
+        R = WA[i][:3, :3]
+        dm = float(lb.mass - la.mass)
+        dc = float(np.linalg.norm(lb.com - la.com))
+        dI = float(np.abs(R @ (lb.inertia - la.inertia) @ R.T).max())
+        link_rows.append({"link": ln[i], "link_b": lbn[i], "mass": [ma, mb], "com": [_vec(ca), _vec(cb)],
+                          "inertia": [Ia.tolist(), Ib.tolist()], "d_mass": dm, "d_com": dc, "d_inertia": dI})
+        groups = []
+        if abs(dm) > tolerance * mscale:
+            groups.append(("mass", dataclasses.replace(la, mass=lb.mass), ma, mb, dm,
+                           f"link '{ln[i]}'{_also(lbn[i], ln[i])}: mass {ma:.6g} vs {mb:.6g} kg"))
+        if dc > tolerance * L:
+            groups.append(("com", dataclasses.replace(la, com=lb.com.copy()), _vec(ca), _vec(cb), dc,
+                           f"link '{ln[i]}'{_also(lbn[i], ln[i])}: centre of mass moved by {_fmt_len(dc)} on the link "
+                           f"(world at zero: {_vec(np.round(ca, 5))} vs {_vec(np.round(cb, 5))} m)"))
+        if dI > tolerance * iscale:
+            groups.append(("inertia", dataclasses.replace(la, inertia=lb.inertia.copy()), Ia.tolist(),
+                           Ib.tolist(), dI,
+                           f"link '{ln[i]}'{_also(lbn[i], ln[i])}: inertia about the centre of mass differs "
+                           f"by up to {dI:.3g} kg·m² (largest entry, world axes)"))
+        for what, link, va, vb, delta, text in groups:
+            hyb = dy.robot_with(A, links={i: link})
+            dpi = reg.parameters(hyb) - piA
+            e, mx = measure(hyb)
+            visible = bp.visible(dpi)
+            item = _item(what, "link", ln[i], lbn[i], what, va, vb, delta, e, mx, mx > tolerance, visible,
+                         text if mx > tolerance else text + " — cannot change τ")
+            (diffs if mx > tolerance else desc).append(item)
+            if what == "mass":
+                mass_items[i] = item
+    _merge_swaps(A, B2, mass_items, diffs, ln, lbn, measure, tolerance, mscale)
+    _merge_lengths(A, B2, WA, displacement, diffs, ln, lbn, jn, measure, tolerance, L)
+
+    if max(overall.values()) > tolerance and not any(d["changes_tau"] for d in diffs):
+        diffs.append(_item("unexplained", "robot", A.name, B.name, "τ", 0.0, 0.0, 0.0, overall,
+                           max(overall.values()), True, None,
+                           "τ differs but no single difference explains it (see the tables)"))
+
+    changing = sorted([d for d in diffs if d["changes_tau"]], key=lambda d: -d["effect_max"])
+    quiet = sorted([d for d in diffs if not d["changes_tau"]] + desc,
+                   key=lambda d: (d["kind"] != "offset", -d["effect_max"]))
+    for r, d in enumerate(changing + quiet, 1):
+        d["rank"] = r
+    frames_differ = sum(1 for i in range(n) if not np.allclose(
+        tf.inv(WA[i]) @ B1.forward_kinematics(mt.zero(B1))[i], np.eye(4), atol=tolerance * L))
+    verdict = _verdict(changing, quiet, A, B)
+    data = {
+        "a": _robot_info(A), "b": _robot_info(B),
+        "dof": n, "samples": samples, "seed": seed, "tolerance": tolerance,
+        "verdict": verdict,
+        "match": {"how": "by order along the chains" if m.how == "order" else "by the names given",
+                  "pairs": [[jn[i], bn[i]] for i in order],
+                  "sign": [int(m.sign[i]) for i in order],
+                  "offset": [_wrap(m.offset[i], A.joints[i].type) for i in order],
+                  "alignment": {"matrix": m.align.tolist(), "rotation_rad": rot, "translation_m": shift},
+                  "link_frames_differ": frames_differ, "notes": list(m.notes)},
+        "kinematics": {"states": len(qk), "length_scale_m": L, "first_difference": first, "joints": kin_joints},
+        "links": link_rows,
+        "dynamics": {"overall": overall, "scales": sc, "base_parameters": bp.rank,
+                     "parameters": N_PARAMS * n, "common_frames_check": max(consistency.values())},
+        "differences": changing + quiet,
+        "command": command,
+        "elapsed_s": round(time.perf_counter() - t0, 3),
+    }
+    return Comparison(data=data, A=A, B1=B1, states=qk)
+
+
+N_PARAMS = reg.N_PARAMETERS
+
+
+def _also(b, a):
+    return f" (B: '{b}')" if b != a else ""
+
+
+def _item(kind, where, name, name_b, parameter, a, b, delta, effect, emax, changes_tau, visible, text):
+    return {"rank": 0, "kind": kind, "where": where, "name": name, "name_b": name_b, "parameter": parameter,
+            "a": a, "b": b, "delta": delta, "effect": {k: float(v) for k, v in effect.items()},
+            "effect_max": float(emax), "changes_tau": bool(changes_tau), "regressor_visible": visible,
+            "text": text}
+
+
+def _merge_swaps(A, B2, mass_items, diffs, ln, lbn, measure, tolerance, mscale):
+    """Two links whose masses are each other's: one difference, "masses swapped"."""
+    idx = list(mass_items)
+    for x, i in enumerate(idx):
+        for j in idx[x + 1:]:
+            if i not in mass_items or j not in mass_items:
+                continue
+            mi, mj = A.links[i].mass, A.links[j].mass
+            if (abs(B2.links[i].mass - mj) <= tolerance * mscale and abs(B2.links[j].mass - mi) <= tolerance * mscale):
+                hyb = dy.robot_with(A, links={i: dataclasses.replace(A.links[i], mass=B2.links[i].mass),
+                                              j: dataclasses.replace(A.links[j], mass=B2.links[j].mass)})
+                e, mx = measure(hyb)
+                for k in (i, j):
+                    item = mass_items.pop(k)
+                    if item in diffs:
+                        diffs.remove(item)
+                diffs.append(_item("mass swap", "link", f"{ln[i]}, {ln[j]}", f"{lbn[i]}, {lbn[j]}", "mass",
+                                   [mi, mj], [mj, mi], abs(mi - mj), e, mx, mx > tolerance, True,
+                                   f"links '{ln[i]}' and '{ln[j]}': masses swapped ({mi:.6g} and {mj:.6g} kg)"))
+
+
+def _merge_lengths(A, B2, WA, displacement, diffs, ln, lbn, jn, measure, tolerance, L):
+    """A DH length or offset moves the link's frame, and with it the next axis AND the link's
+    centre of mass: when both moved by the same vector, one difference, "link length"."""
+    for c, joint in enumerate(A.joints):
+        p = joint.parent
+        if p < 0:
+            continue
+        place = next((d for d in diffs if d["kind"] == "placement" and d["name"] == jn[c]), None)
+        com = next((d for d in diffs if d["kind"] == "com" and d["name"] == ln[p]), None)
+        if place is None or com is None:
+            continue
+        dcom = WA[p][:3, :3] @ (B2.links[p].com - A.links[p].com)
+        if np.linalg.norm(dcom - displacement[c]) > 1e-6 * np.linalg.norm(displacement[c]) + tolerance * L:
+            continue
+        hyb = dy.robot_with(A, joints={c: B2.joints[c]},
+                            links={p: dataclasses.replace(A.links[p], com=B2.links[p].com.copy())})
+        e, mx = measure(hyb)
+        diffs.remove(place)
+        diffs.remove(com)
+        dist = float(np.linalg.norm(displacement[c]))
+        diffs.append(_item("link length", "link", ln[p], lbn[p], "length", 0.0, dist, dist, e, mx,
+                           mx > tolerance, None,
+                           f"link '{ln[p]}'{_also(lbn[p], ln[p])}: length or offset changed by {_fmt_len(dist)} "
+                           f"(the axis of '{jn[c]}' and the centre of mass of '{ln[p]}' moved together)"))
+
+
+def _robot_info(r: Robot) -> dict:
+    return {"name": r.name, "kind": r.kind, "file": str(r.source), "joints": r.joint_names}
+
+
+def _verdict(changing, quiet, A, B) -> dict:
+    if changing:
+        top = changing[:VERDICT_ITEMS]
+        more = f"; and {len(changing) - len(top)} more" if len(changing) > len(top) else ""
+        text = (f"{A.name} and {B.name} differ in their dynamics. Largest first: "
+                + "; ".join(f"({d['rank']}) {d['text']} [τ changes by {d['effect']['tau']:.2g} of its size]"
+                            for d in top) + more + ".")
+        return {"status": DIFFERENT, "text": text, "names": [d["text"] for d in top]}
+    if quiet:
+        text = (f"{A.name} and {B.name} have the same dynamics (τ agrees at every state once the joints "
+                "are matched); the descriptions differ in: " + "; ".join(d["text"] for d in quiet) + ".")
+        return {"status": SAME_DYNAMICS, "text": text, "names": [d["text"] for d in quiet]}
+    return {"status": SAME_ROBOT, "text": f"{A.name} and {B.name} describe the same robot: the same axes, "
+                                          "zeros and inertial parameters.", "names": []}
