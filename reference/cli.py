@@ -9,6 +9,7 @@ ENGINE_COMMANDS = {
     "report": ("reference.commands.report", "compare a robot's model with Pinocchio and MuJoCo; write reports"),
     "bench": ("reference.commands.bench", "per-sample cost of M, C, G: lagdyn vs Pinocchio vs MuJoCo"),
     "conformance": ("reference.commands.conformance", "regenerate reports/conformance.md"),
+    "compare": ("reference.commands.compare", "two descriptions of one robot: the same dynamics? where they differ"),
 }
 
 
