@@ -58,11 +58,15 @@ def run(args) -> int:
         raise RobotFileError("--joints", "", str(e)) from None
     tolerance = args.tolerance or DEFAULT_TOLERANCE
     A, B = lagdyn.load(args.a), lagdyn.load(args.b)          # bad input: exit 2 before any work
+    folder = args.out / f"{_stem(args.a)}_vs_{_stem(args.b)}"
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise RobotFileError(str(folder), "", f"cannot write the comparison ({e.strerror or e})") from None
     command = shlex.join(["lagdyn", "compare", args.a, args.b, *(["--joints", args.joints] if args.joints else []),
                           "--samples", str(args.samples), "--seed", str(args.seed),
                           "--tolerance", f"{tolerance:g}"])
     c = compare(A, B, joints=joints, samples=args.samples, seed=args.seed, tolerance=tolerance, command=command)
-    folder = args.out / f"{_stem(args.a)}_vs_{_stem(args.b)}"
     try:
         paths = write(c, folder, args.formats)
     except OSError as e:

@@ -27,6 +27,7 @@ from lagdyn import transforms as tf
 from . import match as mt
 
 QUANTITIES = ("M", "C", "G", "tau")
+SCALE_FLOOR = 1e-3
 
 
 def common_frames(A, B1):
@@ -68,6 +69,15 @@ def robot_with(A, joints=None, links=None, g=None):
                         base=A.base, source=A.source, kind=A.kind)
 
 
+def joint_on(A, B2, i):
+    """B2's joint i, to be mounted on A: a root joint keeps its placement in the world
+    (pre relative to A's base instead of B2's)."""
+    j = B2.joints[i]
+    if j.parent >= 0:
+        return j
+    return dataclasses.replace(j, pre=tf.inv(A.base) @ B2.base @ j.pre)
+
+
 def values(robot, states) -> dict[str, np.ndarray]:
     q, qd, qdd = states
     return {"M": robot.mass_matrix(q), "C": robot.coriolis(q, qd), "G": robot.gravity(q),
@@ -75,11 +85,12 @@ def values(robot, states) -> dict[str, np.ndarray]:
 
 
 def scales(ref: dict) -> dict[str, float]:
-    """The size of each quantity over the samples: its largest entry (τ's when it is zero
-    everywhere, as G is without gravity)."""
+    """The size of each quantity over the samples: its largest entry, but at least SCALE_FLOOR of
+    the largest of the four (M, C, G, τ share the units of a torque at unit q̇ and q̈): a G that
+    is zero up to rounding, as for a planar arm in a horizontal plane, is not divided by 1e-16."""
     s = {k: float(np.abs(v).max()) if v.size else 0.0 for k, v in ref.items()}
-    fallback = s["tau"] or max(s.values()) or 1.0
-    return {k: v if v > 0 else fallback for k, v in s.items()}
+    top = max(s.values()) or 1.0
+    return {k: max(v, SCALE_FLOOR * top) for k, v in s.items()}
 
 
 def effect(ref: dict, other: dict, sc: dict) -> dict[str, float]:

@@ -240,6 +240,24 @@ def rotation_between(u, v) -> np.ndarray:
     return np.eye(3) + s * K + (1 - c) * K @ K
 
 
+def base_rotation(da, db, ga, gb) -> np.ndarray:
+    """First guess of the base rotation: B's first axis onto A's (or onto its reverse, when that
+    is what brings the gravities together), then turned about it to bring B's gravity nearest A's.
+    The kinematics come first: a gravity that cannot be matched stays a difference."""
+    best = None
+    for target in (da, -da):
+        R1 = rotation_between(db, target)
+        g1 = R1 @ gb
+        u, v = g1 - np.dot(g1, da) * da, ga - np.dot(ga, da) * da
+        psi = float(np.arctan2(np.dot(np.cross(u, v), da), np.dot(u, v))) if (
+            np.linalg.norm(u) > 1e-12 and np.linalg.norm(v) > 1e-12) else 0.0
+        R = tf.motion("revolute", da, psi)[:3, :3] @ R1
+        res = float(np.linalg.norm(R @ gb - ga))
+        if best is None or res < best[0] - 1e-9 * max(np.linalg.norm(ga), 1.0):
+            best = (res, R)
+    return best[1]
+
+
 # -- B in A's terms -------------------------------------------------------------------------
 
 def absorbed(B, perm, sign, offset, align, name=None):
@@ -308,20 +326,7 @@ def match(A, B, joints: dict[str, str] | None = None, samples: int = KABSCH_STAT
     Bo = absorbed(B, perm, sign, offset, np.eye(4))
     pb, db = lines(Bo, zero(Bo))
     r = order[0]
-    ga, gb = np.asarray(A.g, float), np.asarray(Bo.g, float)
-    ua, ub = [da[r]], [db[r]]
-    if np.linalg.norm(ga) > 0 and np.linalg.norm(gb) > 0:
-        ua.append(ga / np.linalg.norm(ga))
-        ub.append(gb / np.linalg.norm(gb))
-    if len(ua) == 2 and np.linalg.norm(np.cross(*ua)) > 1e-6 and np.linalg.norm(np.cross(*ub)) > 1e-6:
-        H = np.array(ub).T @ np.array(ua)             # Kabsch on directions (no centring)
-        U, _, Vt = np.linalg.svd(H)
-        D = np.diag([1.0, 1.0, np.sign(np.linalg.det(Vt.T @ U.T)) or 1.0])
-        R0 = Vt.T @ D @ U.T
-    elif len(ua) == 2 and abs(float(np.dot(ua[1], ub[1]))) < 1 - 1e-12:
-        R0 = rotation_between(ub[1], ua[1])          # gravity decides; the first axis is along it
-    else:
-        R0 = np.eye(3)
+    R0 = base_rotation(da[r], db[r], np.asarray(A.g, float), np.asarray(Bo.g, float))
     align = np.eye(4)
     align[:3, :3] = R0
     Bo = absorbed(B, perm, sign, offset, align)

@@ -155,7 +155,7 @@ def compare(a, b, *, joints: dict | None = None, samples: int = 1000, seed: int 
                                f"{'rotation' if unit == 'rad' else 'motion'} reversed (its axis points the "
                                "other way: q_B = −q_A)"))
         if "axis" in kinds or "placement" in kinds:
-            e, mx = measure(dy.robot_with(A, joints={i: B2.joints[i]}))
+            e, mx = measure(dy.robot_with(A, joints={i: dy.joint_on(A, B2, i)}))
             if "axis" in kinds:
                 diffs.append(_item("axis", "joint", jn[i], bn[i], "axis direction", 0.0, lang, lang, e, mx,
                                    mx > tolerance, None,
@@ -312,7 +312,7 @@ def _merge_lengths(A, B2, WA, displacement, diffs, ln, lbn, jn, measure, toleran
         dcom = WA[p][:3, :3] @ (B2.links[p].com - A.links[p].com)
         if np.linalg.norm(dcom - displacement[c]) > 1e-6 * np.linalg.norm(displacement[c]) + tolerance * L:
             continue
-        hyb = dy.robot_with(A, joints={c: B2.joints[c]},
+        hyb = dy.robot_with(A, joints={c: dy.joint_on(A, B2, c)},
                             links={p: dataclasses.replace(A.links[p], com=B2.links[p].com.copy())})
         e, mx = measure(hyb)
         diffs.remove(place)
