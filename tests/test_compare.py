@@ -16,6 +16,7 @@ import pytest
 
 import lagdyn
 import reference.compare as rc
+from lagdyn import regressor as reg
 from lagdyn import transforms as tf
 from lagdyn.errors import RobotFileError
 from lagdyn.export import to_urdf
@@ -317,3 +318,47 @@ def test_cli_help_ends_with_examples():
 def test_compare_is_registered_in_the_command_line():
     from reference.cli import ENGINE_COMMANDS
     assert ENGINE_COMMANDS["compare"][0] == "reference.commands.compare"
+
+
+# -- variants not seen before: random plants ------------------------------------------------
+
+from hypothesis import Phase, given, settings, strategies as st  # noqa: E402
+
+FEW = max(4, settings.default.max_examples // 8)      # each example is a whole comparison
+
+
+@settings(max_examples=FEW, phases=(Phase.explicit, Phase.reuse, Phase.generate))  # no shrinking: slow
+@given(k=st.integers(1, 5), kind=st.sampled_from(["mass", "com", "offset", "sign"]),
+       size=st.floats(0.05, 1.0), direction=st.tuples(*[st.floats(-1, 1)] * 3).filter(
+           lambda v: np.linalg.norm(v) > 0.2))
+def test_random_plant_on_puma_is_found_first(k, kind, size, direction):
+    r = robot("puma560")
+    if kind == "mass":
+        B = variant(r, links={k: {"mass": r.links[k].mass * (1 + size)}})
+    elif kind == "com":
+        shift = 0.1 * size * np.asarray(direction) / np.linalg.norm(direction)
+        B = variant(r, links={k: {"com": r.links[k].com + shift}})
+    elif kind == "offset":
+        k = min(k, 4)                       # the last joint's zero: nothing beyond it shows it
+        B = variant(r, joints={k: {"post": tf.rot_z(3 * size) @ r.joints[k].post}})
+    else:
+        B = variant(r, joints={k: {"axis": -np.asarray(r.joints[k].axis)}})
+    c = run(r, B, samples=30)
+    top = c.data["differences"][0]
+    name = r.links[k].name if kind in ("mass", "com") else r.joint_names[k]
+    if c.same_dynamics:
+        # a claim of the same dynamics is checked directly: τ_A(q) = s ⊙ τ_B(s ⊙ q + θ)
+        s, theta = np.array(c.data["match"]["sign"]), np.array(c.data["match"]["offset"])
+        q, qd, qdd = reg.random_states(r, 20, 5)
+        tau = r.inverse_dynamics(q, qd, qdd)
+        tau_b = s * B.inverse_dynamics(s * q + theta, s * qd, s * qdd)
+        assert np.abs(tau_b - tau).max() <= 1e-9 * np.abs(tau).max()
+        # a reversed wrist axis IS a half turn of the joint before on the PUMA's symmetric wrist
+        # (link 4's centre of mass on that joint's axis, its inertia symmetric about it)
+        assert kind == "offset" or (kind == "sign" and top["kind"] == "offset")
+        if kind == "offset":
+            assert (top["kind"], top["name"], top["rank"]) == (kind, name, 1)
+            assert top["delta"] == pytest.approx(-3 * size, abs=1e-9)
+        return
+    assert (top["kind"], top["name"], top["rank"]) == (kind, name, 1), c.data["verdict"]["text"]
+    assert len(changing(c)) == 1

@@ -39,6 +39,7 @@ from lagdyn.errors import RobotFileError
 ANGLE_TOL = 1e-9          # rad: two directions agree
 PARALLEL = 1e-9           # |d_A × d_B| below this: parallel lines
 KABSCH_STATES = 8
+FLIP_COST = 1e-6          # × L per reversed joint: with no other evidence, a zero offset beats a flip
 
 
 @dataclass
@@ -397,7 +398,7 @@ def _fit_from(A, B, perm, align, order, start, sign, offset, determined, L, qs, 
                     off = offset.copy()
                     off[i] += sign[i] * d
                     s2, o2, _ = _fit_from(A, B, perm, align, order, pos + 1, sign, off, determined, L, qs, False)
-                    score = _mismatch(A, absorbed(B, perm, s2, o2, align), qs, L) + L * np.sum(s2 < 0)
+                    score = _mismatch(A, absorbed(B, perm, s2, o2, align), qs, L) + FLIP_COST * L * np.sum(s2 < 0)
                     if best is None or score < best[0] - 1e-9 * L:
                         best = (score, d)
                 delta, ok = best[1], True
