@@ -328,19 +328,21 @@ FEW = max(4, settings.default.max_examples // 8)      # each example is a whole 
 
 
 @settings(max_examples=FEW, phases=(Phase.explicit, Phase.reuse, Phase.generate))  # no shrinking: slow
-@given(k=st.integers(1, 5), kind=st.sampled_from(["mass", "com", "offset", "sign"]),
+@given(name=st.sampled_from(["puma560", "ur5", "panda"]), k=st.integers(1, 4),
+       kind=st.sampled_from(["mass", "com", "offset", "sign"]),
        size=st.floats(0.05, 1.0), direction=st.tuples(*[st.floats(-1, 1)] * 3).filter(
            lambda v: np.linalg.norm(v) > 0.2))
-def test_random_plant_on_puma_is_found_first(k, kind, size, direction):
-    r = robot("puma560")
+def test_random_plant_is_found_first(name, k, kind, size, direction):
+    r = robot(name)
     if kind == "mass":
         B = variant(r, links={k: {"mass": r.links[k].mass * (1 + size)}})
     elif kind == "com":
         shift = 0.1 * size * np.asarray(direction) / np.linalg.norm(direction)
         B = variant(r, links={k: {"com": r.links[k].com + shift}})
-    elif kind == "offset":
-        k = min(k, 4)                       # the last joint's zero: nothing beyond it shows it
-        B = variant(r, joints={k: {"post": tf.rot_z(3 * size) @ r.joints[k].post}})
+    elif kind == "offset":                  # (k ≤ 4: not the last joint, whose zero nothing shows)
+        j = r.joints[k]
+        B = variant(r, joints={k: {"post": tf.rot_z(3 * size) @ j.post} if r.kind != "urdf" else
+                               {"pre": j.pre @ tf.motion("revolute", j.axis, 3 * size)}})
     else:
         B = variant(r, joints={k: {"axis": -np.asarray(r.joints[k].axis)}})
     c = run(r, B, samples=30)
@@ -353,8 +355,8 @@ def test_random_plant_on_puma_is_found_first(k, kind, size, direction):
         tau = r.inverse_dynamics(q, qd, qdd)
         tau_b = s * B.inverse_dynamics(s * q + theta, s * qd, s * qdd)
         assert np.abs(tau_b - tau).max() <= 1e-9 * np.abs(tau).max()
-        # a reversed wrist axis IS a half turn of the joint before on the PUMA's symmetric wrist
-        # (link 4's centre of mass on that joint's axis, its inertia symmetric about it)
+        # a reversed axis can BE a half turn of the joint before, as on the PUMA's wrist (link 4's
+        # centre of mass on that joint's axis, its inertia symmetric about it): checked above
         assert kind == "offset" or (kind == "sign" and top["kind"] == "offset")
         if kind == "offset":
             assert (top["kind"], top["name"], top["rank"]) == (kind, name, 1)
