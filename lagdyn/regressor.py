@@ -197,7 +197,7 @@ def random_states(robot: Robot, samples: int, seed: int = 0):
     return q, rng.standard_normal(q.shape), rng.standard_normal(q.shape)
 
 
-def base_parameters(robot: Robot, samples: int = 200, seed: int = 0) -> BaseParameters:
+def base_parameters(robot: Robot, samples: int = 40, seed: int = 0) -> BaseParameters:
     """Identifiable subspace of π: SVD of Y(q, q̇, q̈) stacked over `samples` random states.
     Columns are scaled to unit norm before the SVD so that a small link is not lost in rounding."""
     if samples < 1:

@@ -30,7 +30,7 @@ from . import match as mt
 
 DEFAULT_TOLERANCE = 1e-9        # relative: lengths to the arm's size, masses to the largest, ...
 KINEMATIC_STATES = 64           # states at which the axes are compared
-BASE_PARAMETER_STATES = 100     # states stacked for the base parameters
+BASE_PARAMETER_STATES = 40      # states stacked for the base parameters (≥ 4 rows per column)
 VERDICT_ITEMS = 5               # differences named in the verdict line
 SAME_ROBOT, SAME_DYNAMICS, DIFFERENT = "same robot", "same dynamics, different descriptions", "different"
 
