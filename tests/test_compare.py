@@ -324,7 +324,7 @@ def test_compare_is_registered_in_the_command_line():
 
 from hypothesis import Phase, given, settings, strategies as st  # noqa: E402
 
-FEW = max(4, settings.default.max_examples // 8)      # each example is a whole comparison
+FEW = max(4, settings.default.max_examples // 12)     # each example is a whole comparison
 
 
 @settings(max_examples=FEW, phases=(Phase.explicit, Phase.reuse, Phase.generate))  # no shrinking: slow

@@ -51,7 +51,7 @@ def sections(data: dict) -> list[tuple[str, tuple[list, list], str]]:
           " ".join(_g(x, 5) for x in l["com"][0]), " ".join(_g(x, 5) for x in l["com"][1]),
           _g(l["d_com"] * 1e3, 3), _g(l["d_inertia"], 3)] for l in data["links"]]),
         f"{m['link_frames_differ']} of {data['dof']} link frames differ between the two files (a DH frame and a "
-        "URDF link frame of one body): each link is compared in a frame placed alike on both, and shown "
+        "URDF link frame of one body, say): each link is compared in a frame placed alike on both, and shown "
         "in the world at q = 0 of A."))
     o = data["dynamics"]["overall"]
     out.append(("All differences together", (

@@ -32,6 +32,7 @@ DEFAULT_TOLERANCE = 1e-9        # relative: lengths to the arm's size, masses to
 KINEMATIC_STATES = 64           # states at which the axes are compared
 BASE_PARAMETER_STATES = 40      # states stacked for the base parameters (≥ 4 rows per column)
 VERDICT_ITEMS = 5               # differences named in the verdict line
+N_PARAMS = reg.N_PARAMETERS
 SAME_ROBOT, SAME_DYNAMICS, DIFFERENT = "same robot", "same dynamics, different descriptions", "different"
 
 
@@ -48,10 +49,8 @@ class Comparison:
         return self.data["verdict"]["status"] != DIFFERENT
 
 
-def _load(x, what):
-    if isinstance(x, Robot):
-        return x
-    return lagdyn.load(x)
+def _load(x):
+    return x if isinstance(x, Robot) else lagdyn.load(x)
 
 
 def _wrap(x, kind):
@@ -79,7 +78,7 @@ def compare(a, b, *, joints: dict | None = None, samples: int = 1000, seed: int 
     if not tolerance > 0:
         raise ValueError(f"tolerance must be > 0, got {tolerance!r}")
     t0 = time.perf_counter()
-    A, B = _load(a, "A"), _load(b, "B")
+    A, B = _load(a), _load(b)
     m = mt.match(A, B, joints, seed=seed)
     B1 = m.B1
     B2, H = dy.common_frames(A, B1)
@@ -261,9 +260,6 @@ def compare(a, b, *, joints: dict | None = None, samples: int = 1000, seed: int 
         "elapsed_s": round(time.perf_counter() - t0, 3),
     }
     return Comparison(data=data, A=A, B1=B1, states=qk)
-
-
-N_PARAMS = reg.N_PARAMETERS
 
 
 def _also(b, a):
