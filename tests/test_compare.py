@@ -114,17 +114,18 @@ def test_a_urdf_export_read_with_the_default_gravity_differs_in_gravity(tmp_path
     assert [d["kind"] for d in changing(c)] == ["gravity"]
 
 
-def test_robot_against_its_own_mjcf_export_is_the_same_robot(tmp_path):
+@pytest.mark.parametrize("name", ["puma560", "panda"])
+def test_robot_against_its_own_mjcf_export_is_the_same_robot(name, tmp_path):
     from lagdyn.export import to_mjcf
-    r = robot("puma560")
-    f = tmp_path / "puma560.xml"
+    r = robot(name)
+    f = tmp_path / f"{name}.xml"
     f.write_text(to_mjcf(r))
     try:
         b = lagdyn.load(str(f))
     except RobotFileError as e:
         pytest.skip(f"this tree has no MJCF reader yet ({e})")
     c = run(r, b)
-    assert c.same_dynamics and not changing(c), c.data["verdict"]["text"]
+    assert c.data["verdict"]["status"] == SAME_ROBOT, c.data["verdict"]["text"]
 
 
 # -- planted differences: found, named, ranked first ------------------------------------------

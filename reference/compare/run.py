@@ -220,8 +220,10 @@ def compare(a, b, *, joints: dict | None = None, samples: int = 1000, seed: int 
             dpi = reg.parameters(hyb) - piA
             e, mx = measure(hyb)
             visible = bp.visible(dpi)
+            quiet = (" — cannot change τ" if not visible else
+                     f" — changes τ by {mx:.1g} of its size, below the tolerance")
             item = _item(what, "link", ln[i], lbn[i], what, va, vb, delta, e, mx, mx > tolerance, visible,
-                         text if mx > tolerance else text + " — cannot change τ")
+                         text if mx > tolerance else text + quiet)
             (diffs if mx > tolerance else desc).append(item)
             if what == "mass":
                 mass_items[i] = item
