@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import Phase, given, settings, strategies as st
 
 import lagdyn
 import reference.compare as rc
@@ -256,6 +257,28 @@ def test_bad_joint_maps_are_one_clear_error(joints, message):
         compare("puma560", "puma560", joints=joints, samples=5)
 
 
+@settings(max_examples=settings.default.max_examples * 4)
+@given(st.text(alphabet=st.sampled_from("ab=, \t\n=é\x00"), max_size=30))
+def test_joint_map_text_parses_or_is_one_clear_error(text):
+    from reference.compare.match import parse_map
+    try:
+        out = parse_map(text)
+    except ValueError as e:
+        assert str(e) and "\n" not in str(e).strip()
+    else:
+        assert all(k and v and "=" not in k + v and "," not in k + v for k, v in out.items())
+
+
+@pytest.mark.parametrize("bad", [dict(samples=0), dict(samples=2.5), dict(tolerance=0.0), dict(tolerance=float("nan")),
+                                 dict(joints=["waist"]), dict(joints={"waist": 3})])
+def test_compare_checks_its_arguments(bad):
+    kw = dict(samples=5, **{k: v for k, v in bad.items() if k != "samples"})
+    if "samples" in bad:
+        kw["samples"] = bad["samples"]
+    with pytest.raises(ValueError):
+        compare("course_rp", "course_rp", **kw)
+
+
 def test_different_numbers_of_joints_is_bad_input():
     with pytest.raises(RobotFileError, match="same number"):
         compare("puma560", "course_rp", samples=5)
@@ -323,7 +346,6 @@ def test_compare_is_registered_in_the_command_line():
 
 # -- variants not seen before: random plants ------------------------------------------------
 
-from hypothesis import Phase, given, settings, strategies as st  # noqa: E402
 
 FEW = max(4, settings.default.max_examples // 12)     # each example is a whole comparison
 

@@ -83,10 +83,10 @@ def parse_map(text: str) -> dict[str, str]:
         if not item:
             continue
         if item.count("=") != 1 or not all(s.strip() for s in item.split("=")):
-            raise ValueError(f"expected NAME_IN_A=NAME_IN_B, got '{item}'")
+            raise ValueError(f"expected NAME_IN_A=NAME_IN_B, got {item!r}")
         a, b = (s.strip() for s in item.split("="))
         if a in out:
-            raise ValueError(f"joint '{a}' is mapped twice")
+            raise ValueError(f"joint {a!r} is mapped twice")
         out[a] = b
     return out
 
@@ -105,9 +105,9 @@ def match_joints(A, B, joints: dict[str, str] | None = None) -> tuple[list[int],
         a_names, b_names = A.joint_names, B.joint_names
         for a, b in joints.items():
             if a not in a_names:
-                raise RobotFileError(str(A.source or A.name), "--joints", f"no joint named '{a}'")
+                raise RobotFileError(str(A.source or A.name), "--joints", f"no joint named {a!r}")
             if b not in b_names:
-                raise RobotFileError(str(B.source or B.name), "--joints", f"no joint named '{b}'")
+                raise RobotFileError(str(B.source or B.name), "--joints", f"no joint named {b!r}")
             perm[a_names.index(a)] = b_names.index(b)
         if len(set(p for p in perm if p >= 0)) != sum(p >= 0 for p in perm):
             raise RobotFileError(str(B.source or B.name), "--joints", "two joints of A map to one of B")

@@ -77,6 +77,9 @@ def compare(a, b, *, joints: dict | None = None, samples: int = 1000, seed: int 
         raise ValueError(f"samples must be a whole number ≥ 1, got {samples!r}")
     if not tolerance > 0:
         raise ValueError(f"tolerance must be > 0, got {tolerance!r}")
+    if joints is not None and not (isinstance(joints, dict) and all(
+            isinstance(k, str) and isinstance(v, str) for k, v in joints.items())):
+        raise ValueError("joints must map names of A's joints to names of B's ({str: str})")
     t0 = time.perf_counter()
     A, B = _load(a), _load(b)
     m = mt.match(A, B, joints, seed=seed)
