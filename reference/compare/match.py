@@ -370,7 +370,7 @@ def _fit_zeros(A, B, perm, align, order, L, notes, seed=0):
                                          L, qs, branch=True)
     for i in order:
         if not determined[i]:
-            notes.append(f"joint '{A.joint_names[i]}': no axis beyond it fixes its zero; taken as in the file")
+            notes.append(f"joint '{A.joint_names[i]}': no axis beyond it fixes its zero; taken as in the file.")
     return sign, offset, determined
 
 

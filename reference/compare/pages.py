@@ -34,7 +34,7 @@ def sections(data: dict) -> list[tuple[str, tuple[list, list], str]]:
         ["A", "B", "type", "sign", "offset (q_B − q_A)", "world: max angle °", "world: max distance mm",
          "on its parent: angle °", "on its parent: distance mm", "differs"],
         [[j["joint"], j["joint_b"], j["type"], "+" if j["sign"] > 0 else "−",
-          (_g(j["offset"], 6) + (" rad" if j["type"] == "revolute" else " m")
+          (_g(j["offset"] if abs(j["offset"]) > 1e-12 else 0.0, 6) + (" rad" if j["type"] == "revolute" else " m")
            + ("" if j["offset_determined"] else " (not fixed)")),
           _g(np.degrees(j["world_angle"]), 3), _g(j["world_distance"] * 1e3, 3),
           _g(np.degrees(j["local_angle"]), 3), _g(j["local_distance"] * 1e3, 3),
