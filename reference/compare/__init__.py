@@ -5,14 +5,11 @@
     c.data["verdict"]["text"], c.same_dynamics
     write(c, "reports/compare")                    # compare.md, compare.html, compare.json
 
-`import reference.compare` also makes the module itself callable: reference.compare(a, b).
 The numeric regressor the verdict relies on is lagdyn.regressor (pure lagdyn math).
 """
 from __future__ import annotations
 
 import json
-import sys
-import types
 from functools import lru_cache
 from importlib import resources
 from pathlib import Path
@@ -59,12 +56,3 @@ def write(c: Comparison, folder, formats=FORMATS) -> list[Path]:
     folder.mkdir(parents=True, exist_ok=True)
     return [write_atomic(folder / name, content) for name, content in files.items()]
 
-
-class _CallableModule(types.ModuleType):
-    """reference.compare(a, b) is reference.compare.compare(a, b)."""
-
-    def __call__(self, *args, **kwargs):
-        return compare(*args, **kwargs)
-
-
-sys.modules[__name__].__class__ = _CallableModule
