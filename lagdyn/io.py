@@ -33,4 +33,8 @@ def load(path) -> Robot:
     if suffix == ".urdf":
         from .urdf import load_urdf
         return load_urdf(p)
-    raise RobotFileError(str(p), "", f"unknown kind of file '{suffix}' (expected .yaml, .yml or .urdf)")
+    if suffix in (".xml", ".mjcf"):
+        from .mjcf import load_mjcf
+        return load_mjcf(p)
+    raise RobotFileError(str(p), "", f"unknown kind of file '{suffix}' "
+                         "(expected .yaml, .yml, .urdf, .xml or .mjcf)")
