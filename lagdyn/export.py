@@ -209,6 +209,8 @@ def to_mjcf(robot: Robot) -> str:
                       axis=_vec(joint.axis), range=_vec(joint.limits))
         body = moving
         if names.moving[i]:
+            # an explicit zero inertial: a body with none is refused by Pinocchio's MJCF parser
+            ET.SubElement(moving, "inertial", pos="0 0 0", mass="0", diaginertia="0 0 0")
             body = ET.SubElement(moving, "body", name=link.name, **_mjcf_pose(joint.post))
         mass, I = _mjcf_inertial(link)
         ET.SubElement(body, "inertial", pos=_vec(link.com), mass=_num(mass),

@@ -484,7 +484,15 @@ class _Reader:
 
     def has_mass(self, el, cc) -> bool:
         if not self.from_geoms(el):
-            return el.find("inertial") is not None
+            inertial = el.find("inertial")
+            if inertial is None:
+                return False
+            a = inertial.attrib
+            numbers = " ".join(a.get(k, "0") for k in ("mass", "diaginertia", "fullinertia")).split()
+            try:
+                return any(float(x) != 0 for x in numbers)
+            except ValueError:
+                return True             # own_parts names the bad number
         return any(self.geom_in_range(g, cc) for g in self.geoms(el))
 
     @staticmethod
@@ -569,7 +577,10 @@ class _Reader:
                 self.fail(g, f"{where} fromto", "fromto needs a capsule, cylinder, box or ellipsoid")
             a0, b0 = fromto[:3], fromto[3:]
             length = np.linalg.norm(b0 - a0)
-            size[1 if kind in ("capsule", "cylinder") else 2] = length / 2
+            if kind in ("capsule", "cylinder"):
+                size[1] = length / 2
+            else:                       # box, ellipsoid: MuJoCo makes the cross-section square
+                size[1], size[2] = size[0], length / 2
             P = _transform(self.z_to(g, b0 - a0, f"{where} fromto"), (a0 + b0) / 2)
         else:
             P = self.pose(g, a, where)

@@ -115,14 +115,18 @@ class MujocoEngine(Engine):
                 text, notes = prepare_urdf(Path(robot.source))
                 self.warnings += notes
                 self.source = "original URDF via MuJoCo's URDF importer (compiler options added in memory)"
+            elif robot.kind == "mjcf" and not exported:     # the original file, by MuJoCo's compiler
+                self.model = mujoco.MjModel.from_xml_path(str(robot.source))
+                self.source = "original MJCF via mujoco.MjModel.from_xml_path"
             else:
                 from lagdyn.export import to_mjcf
                 text = to_mjcf(robot)
                 self.source = "MJCF exported by lagdyn.export.to_mjcf"
-            self.model = _compile(text, self.warnings)
+            if self.model is None:
+                self.model = _compile(text, self.warnings)
         except (ValueError, ET.ParseError, OSError) as e:
             raise EngineError(self.name, file, f"cannot compile the model ({e})") from None
-        if robot.kind != "urdf" or exported:
+        if robot.kind not in ("urdf", "mjcf") or exported:
             from lagdyn.export import mjcf_floors
             self.warnings += mjcf_floors(robot)
         m = self.model
@@ -141,7 +145,7 @@ class MujocoEngine(Engine):
         for j in range(m.njnt):
             if int(m.jnt_type[j]) not in (int(mujoco.mjtJoint.mjJNT_HINGE), int(mujoco.mjtJoint.mjJNT_SLIDE)):
                 raise EngineError(self.name, file, f"joint {m.joint(j).name!r} is not a hinge or slide")
-            joints[m.joint(j).name] = (m.jnt_qposadr[j], 1, m.jnt_dofadr[j])
+            joints[m.joint(j).name or f"joint{j}"] = (m.jnt_qposadr[j], 1, m.jnt_dofadr[j])  # lagdyn's name of an unnamed joint
         self._match_joints(joints, m.nv, file)
         self._M = np.zeros((m.nv, m.nv))
 

@@ -29,6 +29,12 @@ class PinocchioEngine(Engine):
             if robot.kind == "urdf" and not exported:
                 self.model = pin.buildModelFromUrdf(str(robot.source))
                 self.source = "original URDF via pinocchio.buildModelFromUrdf"
+            elif robot.kind == "mjcf" and not exported:
+                self.model = pin.buildModelFromMJCF(str(robot.source))
+                self.source = "original MJCF via pinocchio.buildModelFromMJCF"
+                if np.any(self.model.armature != 0):      # read from <joint armature>: not rigid-body
+                    self.warnings.append(f"joint armature set to zero (was up to {np.abs(self.model.armature).max():.6g})")
+                    self.model.armature[:] = 0
             else:
                 from lagdyn.export import to_urdf
                 self.model = pin.buildModelFromXML(to_urdf(robot))

@@ -1,0 +1,456 @@
+"""lagdyn.mjcf: MJCF arms read by lagdyn give the dynamics MuJoCo and Pinocchio compute from the
+same file, and `lagdyn export`'s MJCF reads back to the same model.
+
+The hand-written arms (tests/mjcf/) are at full precision. Pinocchio's MJCF parser (4.x) lacks
+some of what they use, so Pinocchio reads a rewritten copy (`pinocchio_variant`) whose meaning
+in MuJoCo is the same; MuJoCo checks that too. What it lacks, found while writing these tests:
+- <include> : a <default> in an included file fails ("unordered_map::at"); an included body
+  is silently dropped (its joints are missing from the model);
+- inertiagrouprange: every geom counts, whatever its group;
+- <frame>: ignored, with the bodies it holds;
+- eulerseq: ignored (euler is always read as "xyz"); axisangle: its angle is not converted
+  from degrees;
+- a body with no <inertial> and no geom: refused ("Cannot get inertia from geom"), even under
+  inertiafromgeom="false" (lagdyn's export writes a zero <inertial> there);
+- several bodies directly under <worldbody>: only one tree is kept (baxter's export);
+- the pose of the body at the top of the tree is dropped (the variant wraps the tree in one
+  more body);
+- childclass="main" (the root default class by name): "unordered_map::at";
+- several joints in one body become one composite joint (one name, nv > 1);
+- joint armature is read into model.armature (the engine zeroes it, as MuJoCo's is zeroed).
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import lagdyn
+import reference
+from lagdyn.errors import RobotFileError
+from lagdyn.export import MJCF_MIN_INERTIA, MJCF_MIN_MASS, _mjcf_inertial, to_mjcf
+from lagdyn.mjcf import MAX_DEPTH, load_mjcf
+from reference import conformance as cf
+from strategies import examples
+
+HERE = Path(__file__).parent / "mjcf"
+ARMS = ["geom_arm", "defaults_arm", "degrees_arm"]
+EXPORTED = list(cf.suite_robots())
+STATES = 12                      # sampled states per arm and engine (cf.sample_states: limits, specials)
+
+
+def arm(name):
+    return lagdyn.load(HERE / f"{name}.xml")
+
+
+def worst(robot, eng, states=STATES, seed=0):
+    """{quantity: worst relative error} of lagdyn vs the engine over sampled states (asserting)."""
+    out = {}
+    for q, qd, qdd in zip(*cf.sample_states(robot, states, seed)):
+        for f in cf.assert_conforms(robot, eng, q, qd, qdd):
+            out[f.quantity] = max(out.get(f.quantity, 0.0), f.error)
+    return out
+
+
+# -- the rewrite Pinocchio needs ------------------------------------------------------------
+def pinocchio_variant(path: Path, out: Path, split: bool = True) -> Path:
+    """The MJCF at `path` rewritten without what Pinocchio's parser lacks (module docstring);
+    the meaning in MuJoCo is unchanged (test_pinocchio_variant_means_the_same). `split` puts the
+    second joint of a body in a nested body, which leaves the outer body massless: MuJoCo refuses
+    that, so MuJoCo checks the variant without the split and lagdyn the split."""
+    root = ET.parse(path).getroot()
+
+    def inline(el):
+        for i, child in enumerate(list(el)):
+            if child.tag == "include":
+                inc = ET.parse(path.parent / child.get("file")).getroot()
+                el.remove(child)
+                for k, sub in enumerate(list(inc)):
+                    el.insert(i + k, sub)
+                return inline(el)
+            inline(child)
+    inline(root)
+    comp = root.find("compiler")
+    degrees = comp is None or comp.get("angle", "degree") == "degree"
+    seq = comp.get("eulerseq", "xyz") if comp is not None else "xyz"
+    for el in root.iter():            # euler (any eulerseq) and axisangle as quat, by MuJoCo's functions
+        quat = np.zeros(4)
+        if el.get("euler") is not None:
+            e = np.array(el.attrib.pop("euler").split(), float)
+            mujoco.mju_euler2Quat(quat, np.radians(e) if degrees else e, seq)
+        elif el.get("axisangle") is not None:
+            a = np.array(el.attrib.pop("axisangle").split(), float)
+            mujoco.mju_axisAngle2Quat(quat, a[:3] / np.linalg.norm(a[:3]), math.radians(a[3]) if degrees else a[3])
+        else:
+            continue
+        el.set("quat", " ".join(repr(float(x)) for x in quat))
+    if comp is not None:
+        comp.attrib.pop("eulerseq", None)
+    lo, hi = (int(x) for x in (comp.get("inertiagrouprange", "0 5") if comp is not None else "0 5").split())
+    for parent in list(root.iter()):
+        for child in list(parent):
+            if child.tag == "geom" and not lo <= int(child.get("group", "0")) <= hi:
+                parent.remove(child)
+            if child.tag == "frame":
+                child.tag = "body"             # a welded body placed like the frame
+    for body in list(root.iter("body")):
+        joints = body.findall("joint")
+        if split and len(joints) > 1:          # j1 in the body, j2.. each in a nested body at its frame
+            rest = [c for c in body if c.tag != "joint" or c is not joints[0]]
+            for c in rest:
+                body.remove(c)
+            inner = ET.SubElement(body, "body", name=f"{body.get('name')}__{joints[1].get('name')}")
+            inner.extend(rest)
+    top = root.find("default")
+    if top is not None and any(b.get("childclass") == "main" for b in root.iter("body")):
+        ET.SubElement(top, "default", attrib={"class": "main_again"})     # inherits main, adds nothing
+        for b in root.iter("body"):
+            if b.get("childclass") == "main":
+                b.set("childclass", "main_again")
+    wrap_tree(root)
+    ET.ElementTree(root).write(out)
+    return out
+
+
+def wrap_tree(root):
+    """Every body under <worldbody> moved into one massless welded body at the identity
+    (Pinocchio drops the pose of the top body and keeps one tree only)."""
+    world = root.find("worldbody")
+    wrap = ET.Element("body", name="variant_root")
+    ET.SubElement(wrap, "inertial", pos="0 0 0", mass="0", diaginertia="0 0 0")
+    for b in world.findall("body"):
+        world.remove(b)
+        wrap.append(b)
+    world.append(wrap)
+
+
+# -- the hand-written arms against the engines -----------------------------------------------
+@pytest.mark.parametrize("name", ARMS)
+def test_arm_matches_mujoco(name):
+    robot = arm(name)
+    eng = reference.engine("mujoco", robot)
+    assert eng.source.startswith("original MJCF")
+    assert max(worst(robot, eng).values()) <= cf.RTOL
+
+
+@pytest.mark.parametrize("name", ARMS)
+def test_pinocchio_variant_means_the_same(name, tmp_path):
+    robot = arm(name)
+    variant = pinocchio_variant(HERE / f"{name}.xml", tmp_path / f"{name}.xml", split=False)
+    eng = reference.engine("mujoco", dataclasses.replace(robot, source=str(variant)))
+    assert max(worst(robot, eng, 4).values()) <= cf.RTOL
+    split = load_mjcf(pinocchio_variant(HERE / f"{name}.xml", tmp_path / "split.xml"))
+    assert split.joint_names == robot.joint_names
+    for q, qd, qdd in zip(*cf.sample_states(robot, 4)):
+        a, b = cf.lagdyn_values(robot, q, qd, qdd), cf.lagdyn_values(split, q, qd, qdd)
+        s = cf.scales(robot, a, q, qd, qdd)
+        assert all(np.abs(a[k] - b[k]).max() <= cf.RTOL * s[k] for k in ("M", "C", "G", "tau"))
+
+
+@pytest.mark.parametrize("name", ARMS)
+def test_arm_matches_pinocchio(name, tmp_path):
+    robot = arm(name)
+    variant = pinocchio_variant(HERE / f"{name}.xml", tmp_path / f"{name}.xml")
+    eng = reference.engine("pinocchio", dataclasses.replace(robot, source=str(variant)))
+    assert eng.source.startswith("original MJCF via pinocchio")
+    assert max(worst(robot, eng).values()) <= cf.RTOL
+
+
+def test_pinocchio_counts_geoms_of_every_group(tmp_path):
+    """Why the variant drops the group-3 geom: with it, Pinocchio's M differs (a 64 kg cube)."""
+    robot = arm("geom_arm")
+    eng = reference.engine("pinocchio", robot)
+    q = np.zeros(robot.dof)
+    assert np.abs(eng.mass_matrix(q) - robot.mass_matrix(q)).max() > 1.0
+
+
+def test_arm_features_are_as_written():
+    """Spot checks of what the arms exercise, each against numbers derived by hand."""
+    geom = arm("geom_arm")
+    assert geom.kind == "mjcf" and geom.source.endswith("geom_arm.xml")
+    assert geom.joint_names == ["yaw", "shoulder", "extend", "roll"]
+    assert [j.type for j in geom.joints] == ["revolute", "revolute", "prismatic", "revolute"]
+    np.testing.assert_array_equal(geom.g, [0.3, -0.2, -9.80665])
+    # slider: a steel cylinder r = 0.02, length 0.25 along x: m = ρ π r² L, I_xx = m r²/2
+    slider = geom.links[2]
+    m = 7850 * math.pi * 0.02 ** 2 * 0.25
+    assert slider.mass == pytest.approx(m, rel=1e-14)
+    assert slider.inertia[0, 0] == pytest.approx(m * 0.02 ** 2 / 2, rel=1e-13)
+    np.testing.assert_allclose(slider.com, [0.125, 0, 0], atol=1e-16)
+    deg = arm("degrees_arm")
+    assert deg.limits[0] == pytest.approx(np.radians([-170, 170]), rel=1e-15)
+    assert deg.limits[2].tolist() == [-0.1, 0.25]                 # slide range: metres
+    dfl = arm("defaults_arm")
+    assert dfl.joint_names == ["j1", "j2a", "j2b", "j3", "j4"]
+    assert [j.parent for j in dfl.joints] == [-1, 0, 1, 2, 3]       # j2a, j2b: one body, in sequence
+    assert dfl.limits[1].tolist() == [-1.2, 1.9]                   # class "wrist" inside "arm"
+    assert dfl.joints[3].type == "prismatic"                       # class "rail"
+    assert dfl.limits[4].tolist() == [-3.0, 3.0]                   # childclass="main" again
+    assert any("armature=0.01 ignored" in w for w in dfl.warnings)
+
+
+# -- MuJoCo's conventions, one at a time ------------------------------------------------------
+def _mujoco_body(xml_body, compiler="", geom_default=""):
+    text = (f'<mujoco><compiler {compiler}/><default><geom {geom_default}/></default><worldbody>'
+            f'{xml_body}</worldbody></mujoco>')
+    return text, mujoco.MjModel.from_xml_string(text)
+
+
+def _lagdyn(text, tmp_path):
+    p = tmp_path / "m.xml"
+    p.write_text(text)
+    return load_mjcf(p)
+
+
+@pytest.mark.parametrize("compiler", ['angle="radian"', "", 'eulerseq="XYZ"', 'eulerseq="zyx"',
+                                      'eulerseq="ZxY"', 'angle="radian" eulerseq="yzy"'])
+@pytest.mark.parametrize("orientation", ['euler="0.4 -1.1 2.5"', 'axisangle="0.2 -0.5 0.7 1.3"',
+                                         'quat="0.3 -0.2 0.5 0.8"', 'xyaxes="1 0.2 0.1 -0.3 1 0.4"',
+                                         'zaxis="0.1 0.2 -0.9"', 'zaxis="0 0 -1"', 'zaxis="0 0 2"'])
+def test_orientation_like_mujoco(compiler, orientation, tmp_path):
+    text, m = _mujoco_body(f'<body pos="0.1 0.2 0.3" {orientation}><joint/>'
+                           f'<inertial pos="0 0 0" mass="1" diaginertia="1 1 1"/></body>', compiler)
+    d = mujoco.MjData(m)
+    mujoco.mj_kinematics(m, d)
+    A = _lagdyn(text, tmp_path).forward_kinematics(np.zeros(1))[0]
+    np.testing.assert_allclose(A[:3, :3], d.xmat[1].reshape(3, 3), rtol=0, atol=2e-15)
+    np.testing.assert_allclose(A[:3, 3], d.xpos[1], rtol=0, atol=1e-16)
+
+
+@pytest.mark.parametrize("geom, mass, diag", [
+    # closed forms (m, principal moments about the centre), ρ = 1000 unless given
+    ('type="sphere" size="0.1"', 4000 / 3 * math.pi * 1e-3, None),
+    ('type="box" size="0.1 0.2 0.3"', 48.0, [48 * 0.13 / 3, 48 * 0.10 / 3, 48 * 0.05 / 3]),
+    ('type="ellipsoid" size="0.1 0.2 0.3" density="500"', 500 * 4 / 3 * math.pi * 6e-3, None),
+    ('type="cylinder" size="0.05 0.2"', 1000 * math.pi * 0.05 ** 2 * 0.4, None),
+    ('type="capsule" size="0.05 0.2"', 1000 * math.pi * (0.05 ** 2 * 0.4 + 4 / 3 * 0.05 ** 3), None),
+    ('type="capsule" fromto="0 0 0 0.3 0.1 0.2" size="0.04" mass="1.5"', 1.5, None),
+    ('type="box" fromto="0 0 0 0.3 0.1 0.2" size="0.04 0.07 9"', None, None),
+    ('type="ellipsoid" fromto="0.1 0 0 0.3 0.1 -0.2" size="0.04"', None, None),
+    ('type="cylinder" pos="0.1 0.2 0.3" euler="0.3 0.2 0.1" size="0.03 0.1"', None, None),
+])
+def test_geom_inertia_like_mujoco(geom, mass, diag, tmp_path):
+    """Mass and inertia from a primitive geom: the closed form where one is given, and MuJoCo's
+    compiled body (mass, COM and inertia in the world frame) always."""
+    text, m = _mujoco_body(f'<body><joint/><geom {geom}/><geom type="sphere" size="1" group="4"/></body>',
+                           'angle="radian" inertiagrouprange="0 3"')
+    link = _lagdyn(text, tmp_path).links[0]
+    if mass is not None:
+        assert link.mass == pytest.approx(mass, rel=1e-14)
+    if diag is not None:
+        np.testing.assert_allclose(np.diag(link.inertia), diag, rtol=1e-14)
+    d = mujoco.MjData(m)
+    mujoco.mj_kinematics(m, d)
+    assert link.mass == pytest.approx(m.body_mass[1], rel=1e-14)
+    np.testing.assert_allclose(link.com, d.xipos[1], rtol=0, atol=1e-16)
+    R = d.ximat[1].reshape(3, 3)
+    np.testing.assert_allclose(link.inertia, R @ np.diag(m.body_inertia[1]) @ R.T, rtol=0,
+                               atol=1e-14 * np.abs(link.inertia).max())
+
+
+def test_capsule_has_hemispherical_caps(tmp_path):
+    """MuJoCo's capsule: a cylinder of length 2h and two hemispheres, each at its end
+    (I_xx of a hemisphere about its own centre of mass, shifted by h + 3r/8)."""
+    r, h, rho = 0.05, 0.2, 1000.0
+    text, _ = _mujoco_body(f'<body><joint/><geom type="capsule" size="{r} {h}"/></body>')
+    link = _lagdyn(text, tmp_path).links[0]
+    mc, ms = rho * math.pi * r * r * 2 * h, rho * 4 / 3 * math.pi * r ** 3
+    hemi_c = 83 / 320 * (ms / 2) * r * r               # hemisphere about its COM, transverse axis
+    ixx = mc * (3 * r * r + 4 * h * h) / 12 + 2 * (hemi_c + ms / 2 * (h + 3 * r / 8) ** 2)
+    assert link.inertia[0, 0] == pytest.approx(ixx, rel=1e-13)
+    assert link.inertia[2, 2] == pytest.approx(mc * r * r / 2 + ms * 2 * r * r / 5, rel=1e-14)
+
+
+def test_joint_ref_is_mujoco_qpos0(tmp_path):
+    """ref: the body has its written pose at q = ref; q stays MuJoCo's qpos."""
+    text, m = _mujoco_body('<body euler="10 0 0"><joint axis="0 1 0" ref="30" pos="0.1 0 0"/>'
+                           '<inertial pos="0.3 0 0.1" mass="2" diaginertia="0.1 0.2 0.3"/>'
+                           '<body pos="0 0 0.5"><joint type="slide" ref="0.2" axis="1 0 0"/>'
+                           '<inertial pos="0 0 0" mass="1" diaginertia="0.1 0.1 0.1"/></body></body>')
+    robot = _lagdyn(text, tmp_path)
+    d = mujoco.MjData(m)
+    for q in ([math.radians(30), 0.2], [0.3, -0.4]):
+        d.qpos[:] = q
+        mujoco.mj_kinematics(m, d)
+        A = robot.forward_kinematics(np.array(q))
+        for i in range(2):
+            np.testing.assert_allclose(A[i][:3, :3], d.xmat[i + 1].reshape(3, 3), atol=1e-15)
+            np.testing.assert_allclose(A[i][:3, 3], d.xpos[i + 1], atol=1e-15)
+
+
+# -- refusals: one line naming file, element and field -----------------------------------------
+BODY = '<body name="b"><joint name="j"/><inertial pos="0 0 0" mass="1" diaginertia="1 1 1"/></body>'
+
+
+@pytest.mark.parametrize("text, needle", [
+    (f'<mujoco><worldbody><body name="b"><joint name="j" type="ball"/></body></worldbody></mujoco>',
+     "body 'b' <joint 'j'> type: 'ball' joints are not supported"),
+    ('<mujoco><worldbody><body name="b"><freejoint/></body></worldbody></mujoco>',
+     "body 'b' <freejoint>: free joints are not supported"),
+    ('<mujoco><worldbody><body name="b"><joint/><geom type="mesh" mesh="m"/></body></worldbody></mujoco>',
+     "<geom (unnamed)>: inertia from a mesh geom is not supported"),
+    ('<mujoco><worldbody><body name="b"><joint/><inertial pos="0 0 0" mass="1"/></body></worldbody></mujoco>',
+     "body 'b' <inertial>: expected one of diaginertia or fullinertia"),
+    ('<mujoco><worldbody><body name="b"><joint/><inertial pos="0 0" mass="1" diaginertia="1 1 1"/>'
+     '</body></worldbody></mujoco>', "body 'b' <inertial> pos: expected 3 numbers, got '0 0'"),
+    ('<mujoco><worldbody><body name="b" euler="1 2 nan"><joint/></body></worldbody></mujoco>',
+     "body 'b' euler: expected finite numbers"),
+    ('<mujoco><worldbody><body name="b" euler="1 2 3" quat="1 0 0 0"><joint/></body></worldbody></mujoco>',
+     "body 'b': orientation given twice (quat, euler)"),
+    (f'<mujoco><worldbody><body name="b"><joint class="nope"/></body></worldbody></mujoco>',
+     "class: no default class 'nope'"),
+    ('<mujoco><compiler angle="gradian"/><worldbody/></mujoco>', "<compiler> angle: expected 'degree'"),
+    ('<mujoco><compiler balanceinertia="true"/><worldbody/></mujoco>', "<compiler> balanceinertia"),
+    ('<mujoco><worldbody><body><geom size="1"/></body></worldbody></mujoco>', "no hinge or slide joint"),
+    ('<robot name="x"/>', "<robot>: expected a <mujoco> root element"),
+    ('<mujoco><worldbody>', "not valid XML"),
+    ('<!DOCTYPE m [<!ENTITY a "aaaa">]><mujoco/>', "DOCTYPE/ENTITY declarations are not MJCF"),
+    ('<mujoco><worldbody><body name="b"><joint range="5 1"/><inertial pos="0 0 0" mass="1" '
+     'diaginertia="1 1 1"/></body></worldbody></mujoco>', "range: expected lower < upper"),
+])
+def test_refusals_are_one_line(text, needle, tmp_path):
+    p = tmp_path / "bad.xml"
+    p.write_text(text)
+    with pytest.raises(RobotFileError) as info:
+        lagdyn.load(p)
+    msg = str(info.value)
+    assert msg.startswith(str(p)) and needle in msg and "\n" not in msg, msg
+
+
+def test_include_loop_and_missing_include(tmp_path):
+    (tmp_path / "a.xml").write_text('<mujoco><include file="b.xml"/></mujoco>')
+    (tmp_path / "b.xml").write_text('<mujoco><include file="a.xml"/></mujoco>')
+    with pytest.raises(RobotFileError, match="include loop"):
+        lagdyn.load(tmp_path / "a.xml")
+    (tmp_path / "c.xml").write_text('<mujoco><worldbody><include file="gone.xml"/></worldbody></mujoco>')
+    with pytest.raises(RobotFileError) as info:
+        lagdyn.load(tmp_path / "c.xml")
+    assert "<include file='gone.xml'>: cannot read included file" in str(info.value)
+
+
+def test_an_error_in_an_included_file_names_that_file(tmp_path):
+    (tmp_path / "main.xml").write_text('<mujoco><worldbody><include file="arm.xml"/></worldbody></mujoco>')
+    (tmp_path / "arm.xml").write_text('<mujoco><body name="b"><joint axis="0 0 0"/></body></mujoco>')
+    with pytest.raises(RobotFileError) as info:
+        lagdyn.load(tmp_path / "main.xml")
+    assert str(info.value).startswith(str(tmp_path / "arm.xml")) and "axis: expected a non-zero axis" in str(info.value)
+
+
+def test_hostile_nesting_and_size(tmp_path):
+    deep = tmp_path / "deep.xml"
+    deep.write_text("<mujoco><worldbody>" + "<body><joint/>" * (MAX_DEPTH + 5) + "</body>" * (MAX_DEPTH + 5)
+                    + "</worldbody></mujoco>")
+    with pytest.raises(RobotFileError, match="nested deeper than"):
+        lagdyn.load(deep)
+    huge = tmp_path / "huge.xml"
+    with open(huge, "wb") as f:
+        f.write(b"<mujoco>")
+        f.truncate(17 * 2 ** 20)            # sparse: no 17 MiB written
+    with pytest.raises(RobotFileError, match="larger than"):
+        lagdyn.load(huge)
+
+
+# -- generated arms: random trees against MuJoCo ------------------------------------------------
+@st.composite
+def generated_arms(draw):
+    """An MJCF chain (angles in degrees) with random poses, joints and inertias, at full precision."""
+    f = st.floats(-1, 1, allow_nan=False, allow_infinity=False)
+    pos = lambda: " ".join(repr(draw(f) * 0.3) for _ in range(3))
+    n = draw(st.integers(1, 4))
+    xml, close = [], []
+    for i in range(n):
+        how = draw(st.sampled_from(["euler", "axisangle", "quat", "xyaxes", "zaxis", "none"]))
+        vals = {"euler": 3, "axisangle": 4, "quat": 4, "xyaxes": 6, "zaxis": 3}.get(how, 0)
+        orient = f' {how}="' + " ".join(repr(draw(f) * 90 + 0.5) for _ in range(vals)) + '"' if vals else ""
+        kind = draw(st.sampled_from(["hinge", "slide"]))
+        mass = draw(st.floats(0.1, 5))
+        x, y, z = (draw(st.floats(0.01, 0.3)) for _ in range(3))        # a box's moments: physical
+        inertia = f'diaginertia="{mass * (y * y + z * z)!r} {mass * (x * x + z * z)!r} {mass * (x * x + y * y)!r}"'
+        axis = f"{draw(f) + 1.5!r} {draw(f)!r} {draw(f)!r}"          # never zero
+        xml.append(f'<body name="b{i}" pos="{pos()}"{orient}><joint name="j{i}" type="{kind}" '
+                   f'axis="{axis}" pos="{pos()}"/><inertial pos="{pos()}" mass="{mass!r}" {inertia}/>')
+        close.append("</body>")
+    return ("<mujoco><compiler eulerseq=\"" + draw(st.sampled_from(["xyz", "ZYX", "zxz", "XyZ"]))
+            + '"/><worldbody>' + "".join(xml) + "".join(close) + "</worldbody></mujoco>")
+
+
+@settings(max_examples=examples(0.3))
+@given(generated_arms())
+def test_generated_arms_match_mujoco(text):
+    import tempfile
+    with tempfile.TemporaryDirectory() as d:
+        p = Path(d) / "gen.xml"
+        p.write_text(text)
+        robot = lagdyn.load(p)
+        eng = reference.engine("mujoco", robot)
+        worst(robot, eng, 3)
+
+
+# -- lagdyn export's MJCF ----------------------------------------------------------------------
+def _floored(link):
+    mass, inertia = _mjcf_inertial(link)
+    return mass, inertia
+
+
+@pytest.mark.parametrize("name", EXPORTED)
+def test_export_reads_back_exactly(name, load, tmp_path):
+    """The model's numbers (frames, axes, limits, inertials, gravity) as written, to rounding of
+    the quaternion (pre/post within 1e-15), and M, C, G within 1e-12."""
+    robot = load(name)
+    p = tmp_path / f"{name}.xml"
+    p.write_text(to_mjcf(robot))
+    back = load_mjcf(p)
+    assert back.kind == "mjcf" and back.joint_names == robot.joint_names
+    assert [l.name for l in back.links] == [l.name for l in robot.links]
+    assert back.parents == robot.parents
+    np.testing.assert_array_equal(back.g, robot.g)
+    np.testing.assert_allclose(back.base, robot.base, rtol=0, atol=1e-15)
+    for a, b in zip(robot.joints, back.joints):
+        assert a.type == b.type and a.limits == b.limits
+        np.testing.assert_array_equal(a.axis, b.axis)
+        np.testing.assert_allclose(b.pre, a.pre, rtol=0, atol=1e-15)
+        np.testing.assert_allclose(b.post, a.post, rtol=0, atol=1e-15)
+    for a, b in zip(robot.links, back.links):
+        mass, inertia = _floored(a)                     # MuJoCo's minimum (lagdyn.export docstring)
+        assert b.mass == mass
+        np.testing.assert_array_equal(b.com, a.com)
+        upper = np.triu(inertia) + np.triu(inertia, 1).T          # fullinertia holds the upper triangle
+        np.testing.assert_array_equal(b.inertia, upper)
+    exact = dataclasses.replace(robot, links=[dataclasses.replace(l, mass=_floored(l)[0],
+                                                                  inertia=np.triu(_floored(l)[1]) + np.triu(_floored(l)[1], 1).T)
+                                              for l in robot.links])
+    for q, qd, qdd in zip(*cf.sample_states(robot, 4)):
+        a, b = cf.lagdyn_values(exact, q, qd, qdd), cf.lagdyn_values(back, q, qd, qdd)
+        s = cf.scales(exact, a, q, qd, qdd)
+        for k in ("M", "C", "G", "tau"):
+            assert np.abs(a[k] - b[k]).max() / s[k] <= cf.RTOL, (name, k)
+
+
+@pytest.mark.parametrize("name", EXPORTED)
+def test_export_in_both_engines(name, load, tmp_path):
+    """lagdyn reading the export vs MuJoCo and Pinocchio reading the same file."""
+    p = tmp_path / f"{name}.xml"
+    p.write_text(to_mjcf(load(name)))
+    robot = load_mjcf(p)
+    for e in ("mujoco", "pinocchio"):
+        if e == "pinocchio" and sum(j.parent < 0 for j in robot.joints) > 1:
+            with pytest.raises(reference.EngineError, match="no joint named"):   # one tree only
+                reference.engine(e, robot)
+            root = ET.parse(p).getroot()
+            wrap_tree(root)
+            ET.ElementTree(root).write(tmp_path / "wrapped.xml")
+            robot = dataclasses.replace(robot, source=str(tmp_path / "wrapped.xml"))
+        eng = reference.engine(e, robot)
+        assert eng.source.startswith("original MJCF")
+        worst(robot, eng, 3)
+
+
+def test_floors_are_what_export_documents():
+    assert MJCF_MIN_MASS == MJCF_MIN_INERTIA == 1e-14
