@@ -40,3 +40,21 @@ def subset_of(allowed):
                 f"expected a comma-separated subset of {','.join(allowed)}, got '{text}'")
         return tuple(dict.fromkeys(items))
     return parse
+
+
+def robot_file_options(p):
+    """--xacro-arg NAME:=VALUE and --package NAME=PATH (repeatable), for commands taking a ROBOT;
+    `load_robot` reads them."""
+    p.add_argument("--xacro-arg", action="append", default=[], metavar="NAME:=VALUE",
+                   help="a xacro argument, for a .xacro robot file (repeatable)")
+    p.add_argument("--package", action="append", default=[], metavar="NAME=PATH",
+                   help="the folder $(find NAME) stands for in a .xacro file (repeatable; "
+                        "example-robot-data's packages are found without it)")
+
+
+def load_robot(args, name):
+    """lagdyn.load(name) with the --xacro-arg and --package values of `args`."""
+    import lagdyn
+    from lagdyn.xacro import parse_assignments
+    return lagdyn.load(name, parse_assignments(getattr(args, "xacro_arg", []), ":=", "--xacro-arg"),
+                       parse_assignments(getattr(args, "package", []), "=", "--package"))

@@ -10,13 +10,16 @@ from lagdyn.export import FORMATS, export, write
 
 
 def add_arguments(p):
+    from lagdyn.commands import robot_file_options
+    robot_file_options(p)
     p.add_argument("robot", help="robot file (.yaml), URDF or a name from `lagdyn robots`")
     p.add_argument("--format", choices=FORMATS, default="urdf", help="urdf (default) or mjcf")
     p.add_argument("-o", "--output", metavar="FILE", help="write to FILE instead of stdout")
 
 
 def run(args) -> int:
-    robot = lagdyn.load(args.robot)
+    from lagdyn.commands import load_robot
+    robot = load_robot(args, args.robot)
     try:
         if args.output:
             write(robot, args.output, args.format)

@@ -9,6 +9,8 @@ import lagdyn
 
 
 def add_arguments(p):
+    from lagdyn.commands import robot_file_options
+    robot_file_options(p)
     p.add_argument("robot", nargs="?", default="course_rp", help="robot file, URDF or bundled name")
     p.add_argument("--q", type=float, nargs="+", help="configuration (SI); default: a sample")
     p.add_argument("--qd", type=float, nargs="+", help="joint velocities; default: a sample")
@@ -16,7 +18,8 @@ def add_arguments(p):
 
 
 def run(args) -> int:
-    robot = lagdyn.load(args.robot)
+    from lagdyn.commands import load_robot
+    robot = load_robot(args, args.robot)
     rng = np.random.default_rng(args.seed)
     q = np.array(args.q) if args.q else robot.sample(1, args.seed)[0]
     qd = np.array(args.qd) if args.qd else rng.normal(size=robot.dof)

@@ -23,6 +23,8 @@ from lagdyn.simulation import INTEGRATORS, SimulationError, n_steps, simulate
 
 
 def add_arguments(p):
+    from lagdyn.commands import robot_file_options
+    robot_file_options(p)
     p.add_argument("robot", nargs="?", default="pendulum", help="robot file, URDF or bundled name")
     p.add_argument("--q0", type=float, nargs="+", help="initial configuration (SI); default: 0 "
                    "(moved into the joint limits)")
@@ -39,7 +41,8 @@ def add_arguments(p):
 
 
 def run(args) -> int:
-    robot = lagdyn.load(args.robot)
+    from lagdyn.commands import load_robot
+    robot = load_robot(args, args.robot)
     n = robot.dof
     q0 = _vector(args.robot, "--q0", args.q0, n, np.clip(np.zeros(n), *robot.limits.T))
     qd0 = _vector(args.robot, "--qd0", args.qd0, n, np.zeros(n))

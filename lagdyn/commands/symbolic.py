@@ -11,6 +11,8 @@ from lagdyn.files import write_atomic
 
 
 def add_arguments(p):
+    from lagdyn.commands import robot_file_options
+    robot_file_options(p)
     p.add_argument("robot", help="robot file, URDF or bundled name")
     p.add_argument("--keep", metavar="m1,L1,...",
                    help="parameters of the robot file kept as symbols, comma-separated (default: all "
@@ -28,7 +30,9 @@ def add_arguments(p):
 def run(args) -> int:
     from lagdyn.closed_form import symbolic
 
-    robot = lagdyn.load(args.robot)
+    from lagdyn.commands import load_robot
+
+    robot = load_robot(args, args.robot)
     keep = None if args.keep is None else [k.strip() for k in args.keep.split(",") if k.strip()]
     out, err = Console(highlight=False), Console(stderr=True, highlight=False)
     for flag, path in (("--latex", args.latex), ("--python", args.python)):

@@ -16,6 +16,8 @@ FORMATS = ("md", "html", "json")
 
 
 def add_arguments(p):
+    from lagdyn.commands import robot_file_options
+    robot_file_options(p)
     p.add_argument("robots", nargs="*", metavar="ROBOT",
                    help="robot file (.yaml), URDF or a name from `lagdyn robots`; "
                         f"default: {' and '.join(DEFAULT_ROBOTS)}")
@@ -51,7 +53,8 @@ def run(args) -> int:
 
     tolerance = args.tolerance or DEFAULT_TOLERANCE
     names = list(dict.fromkeys(args.robots or DEFAULT_ROBOTS))
-    robots = [(arg, lagdyn.load(arg)) for arg in names]     # bad input: exit 2 before any work
+    from lagdyn.commands import load_robot
+    robots = [(arg, load_robot(args, arg)) for arg in names]     # bad input: exit 2 before any work
     console, err = Console(), Console(stderr=True)
     results, folders = [], set()
     for arg, robot in robots:
