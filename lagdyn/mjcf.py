@@ -11,8 +11,9 @@ What is read, with MuJoCo's meaning (docs/formats.md lists it, and what is refus
   none (or `inertiafromgeom="true"`), the inertia of its primitive geoms (sphere, capsule,
   cylinder, box, ellipsoid; `density` or `mass`; `pos`, orientation, `fromto`; groups within
   `inertiagrouprange`) with MuJoCo's formulas. Mesh-derived inertia is refused.
-- `<default>` classes (nested), `class` and `childclass`; `<include>` (paths relative to the
-  main file, as MuJoCo resolves them); `<option gravity>` and `<flag gravity="disable">`.
+- `<default>` classes (nested), `class` and `childclass`; `<include>` (a path relative to the
+  main file's folder, else to the including file's, as MuJoCo 4 resolves it); `<option gravity>`
+  and `<flag gravity="disable">`.
 
 Bodies without a joint are welded to their parent and lumped into it, as the URDF loader
 lumps fixed joints. Two placements are kept as written so that `lagdyn export`'s MJCF reads
@@ -58,7 +59,8 @@ UNSUPPORTED_IN_BODY = ("composite", "flexcomp", "replicate", "attach", "plugin")
 
 def load_mjcf(path) -> Robot:
     """A fixed-base arm from an MJCF file (kind "mjcf", source the file)."""
-    return _Reader(Path(path)).robot()
+    with np.errstate(over="ignore", invalid="ignore"):    # an overflow is refused, by name, below
+        return _Reader(Path(path)).robot()
 
 
 # -- numbers and rotations ------------------------------------------------------------------
@@ -168,8 +170,11 @@ class _Reader:
                 if not name:
                     self.fail(child, "<include>", "missing attribute 'file'")
                 path = Path(name)
-                if not path.is_absolute():
-                    path = self.main.parent / path        # MuJoCo: relative to the main file
+                if not path.is_absolute():      # MuJoCo: the main file's folder, else the includer's
+                    path = self.main.parent / name
+                    beside = Path(self.origin.get(id(child), str(self.main))).parent / name
+                    if not path.exists() and beside.exists():
+                        path = beside
                 inc = self.parse(path, stack, child, f"<include file='{name}'>")
                 parent.remove(child)
                 for k, el in enumerate(list(inc)):
@@ -335,6 +340,12 @@ class _Reader:
                 self.children(w, -1, np.eye(4), "main")
         if not self.joints:
             self.fail(root, "<worldbody>", "no hinge or slide joint: nothing moves")
+        for j in self.joints:
+            if not (np.all(np.isfinite(j.pre)) and np.all(np.isfinite(j.post))):
+                raise RobotFileError(str(self.main), f"joint '{j.name}'",
+                                     "placement out of range (not finite once computed)")
+        if not np.all(np.isfinite(base)):
+            raise RobotFileError(str(self.main), "<worldbody>", "base placement out of range")
         links = [self.lump(i) for i in range(len(self.joints))]
         self.warn_immobile(links)
         return Robot(name=root.get("model") or self.main.stem, joints=self.joints, links=links,
@@ -509,7 +520,7 @@ class _Reader:
 
     def geom_in_range(self, g, cc):
         a = self.attrs(g, cc)
-        group = int(float(a.get("group", "0")))
+        group = float(self.floats(g, a, "group", 1, f"<geom {self.label(g)}>", (0,))[0])
         return self.group_range[0] <= group <= self.group_range[1]
 
     def own_parts(self, el, i, T, cc, name):
@@ -553,11 +564,8 @@ class _Reader:
                 continue
             if g.tag != "geom":
                 continue
-            a = self.attrs(g, cc)
-            group = int(float(a.get("group", "0")))
-            if not self.group_range[0] <= group <= self.group_range[1]:
-                continue
-            self.geom(g, a, i, T)
+            if self.geom_in_range(g, cc):
+                self.geom(g, self.attrs(g, cc), i, T)
 
     def geom(self, g, a, i, T):
         where = f"<geom {self.label(g)}>"
@@ -637,6 +645,9 @@ class _Reader:
             I += Ic + m * (r @ r * np.eye(3) - np.outer(r, r))
         if len(parts) == 1:
             com, I = parts[0][1], parts[0][2]        # one part: its numbers as read
+        if not (math.isfinite(m_tot) and np.all(np.isfinite(com)) and np.all(np.isfinite(I))):
+            raise RobotFileError(str(self.main), f"body '{self.link_names[i]}'",
+                                 "mass or inertia out of range (not finite once computed)")
         problem = physical_problem(m_tot, com, I)
         if problem:
             self.warnings.append(f"body '{self.link_names[i]}': {problem}")

@@ -335,6 +335,21 @@ def test_include_loop_and_missing_include(tmp_path):
     assert "<include file='gone.xml'>: cannot read included file" in str(info.value)
 
 
+@pytest.mark.parametrize("in_main_folder", [True, False])
+def test_nested_include_is_found_like_mujoco(in_main_folder, tmp_path):
+    """A relative include: the main file's folder first, then the including file's folder."""
+    (tmp_path / "sub").mkdir()
+    (tmp_path / "main.xml").write_text('<mujoco><worldbody><include file="sub/a.xml"/></worldbody></mujoco>')
+    (tmp_path / "sub/a.xml").write_text('<mujoco><include file="b.xml"/></mujoco>')
+    body = '<mujoco><body name="{}"><joint/><geom size="0.1"/></body></mujoco>'
+    (tmp_path / "sub/b.xml").write_text(body.format("beside"))
+    if in_main_folder:
+        (tmp_path / "b.xml").write_text(body.format("main"))
+    m = mujoco.MjModel.from_xml_path(str(tmp_path / "main.xml"))
+    assert [l.name for l in lagdyn.load(tmp_path / "main.xml").links] == [m.body(1).name]
+    assert m.body(1).name == ("main" if in_main_folder else "beside")
+
+
 def test_an_error_in_an_included_file_names_that_file(tmp_path):
     (tmp_path / "main.xml").write_text('<mujoco><worldbody><include file="arm.xml"/></worldbody></mujoco>')
     (tmp_path / "arm.xml").write_text('<mujoco><body name="b"><joint axis="0 0 0"/></body></mujoco>')
@@ -454,3 +469,29 @@ def test_export_in_both_engines(name, load, tmp_path):
 
 def test_floors_are_what_export_documents():
     assert MJCF_MIN_MASS == MJCF_MIN_INERTIA == 1e-14
+
+
+# -- hostile values: a RobotFileError or a robot, never another exception ------------------------
+GARBAGE = ["", "nan", "inf", "-1", "0", "1e400", "1e-320", "a", "1 2", "1 2 3 4 5 6 7", "0 0 0 0",
+           "hinge", "ball", "radian", "true", "main", "-5 5", "0 0 0 0 0 0", "1e308 1e308 1e308"]
+
+
+@settings(max_examples=examples(2))
+@given(st.data())
+def test_hostile_attribute_values(data):
+    import tempfile
+    root = ET.parse(HERE / "geom_arm.xml").getroot()
+    elements = [el for el in root.iter() if el.attrib]
+    for _ in range(data.draw(st.integers(1, 3))):
+        el = data.draw(st.sampled_from(elements))
+        key = data.draw(st.sampled_from(sorted(el.attrib) + ["quat", "euler", "class", "childclass", "mass"]))
+        el.set(key, data.draw(st.sampled_from(GARBAGE)))
+    with tempfile.TemporaryDirectory() as d:
+        p = Path(d) / "arm.xml"
+        ET.ElementTree(root).write(p)
+        try:
+            robot = lagdyn.load(p)
+        except RobotFileError as e:
+            assert "\n" not in str(e) and str(e).startswith(str(p))
+            return
+        assert all(np.all(np.isfinite(j.pre)) for j in robot.joints)

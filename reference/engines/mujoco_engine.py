@@ -13,7 +13,8 @@ Conventions handled here:
   (2) geometry (<visual>/<collision>) whose mesh file cannot be found, or is of a kind MuJoCo
   cannot read, is removed and the count recorded in `warnings`. Geometry has no mass or inertia
   under inertiafromgeom="false". Every <inertial>, <joint>, <origin> and <axis> is left untouched.
-- A DH robot file is compiled from the MJCF written by `lagdyn.export.to_mjcf`.
+- An MJCF robot is compiled from its original file (`MjModel.from_xml_path`, includes resolved
+  by MuJoCo); a DH robot file from the MJCF written by `lagdyn.export.to_mjcf`.
 - Joints are matched by name; MuJoCo's qpos/qvel order is its own body-tree order.
 - Armature, damping, friction loss and joint stiffness are zeroed after compiling, and
   constraints (limits, equalities such as URDF mimic joints, contacts), springs, dampers and

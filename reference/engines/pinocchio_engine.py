@@ -4,6 +4,8 @@ Conventions handled here:
 - A URDF robot is parsed from its original file by `pinocchio.buildModelFromUrdf` (Pinocchio's
   own parser, fixed base, mimic joints independent, as lagdyn loads them); a DH robot file is
   first exported by `lagdyn.export.to_urdf` and parsed with `pinocchio.buildModelFromXML`.
+  An MJCF robot is parsed from its original file by `pinocchio.buildModelFromMJCF`; the joint
+  armature it reads into `model.armature` is zeroed (docs/formats.md lists what it reads otherwise).
 - A continuous joint is a JointModelRUB*: nq = 2 with q = (cos θ, sin θ), nv = 1.
 - `crba` fills only the upper triangle of M; the lower one is mirrored here.
 - Gravity is the robot's, `robot.g`, in the model's root frame (lagdyn's frame 0).
