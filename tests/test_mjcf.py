@@ -8,16 +8,18 @@ in MuJoCo is the same; MuJoCo checks that too. What it lacks, found while writin
   is silently dropped (its joints are missing from the model);
 - inertiagrouprange: every geom counts, whatever its group;
 - <frame>: ignored, with the bodies it holds;
-- eulerseq: ignored (euler is always read as "xyz"); axisangle: its angle is not converted
-  from degrees;
+- eulerseq with upper-case (fixed) axes: read as lower-case (moving) ones; axisangle: its angle
+  is not converted from degrees;
 - a body with no <inertial> and no geom: refused ("Cannot get inertia from geom"), even under
   inertiafromgeom="false" (lagdyn's export writes a zero <inertial> there);
 - several bodies directly under <worldbody>: only one tree is kept (baxter's export);
-- the pose of the body at the top of the tree is dropped (the variant wraps the tree in one
-  more body);
+- the orientation of a welded body at the top of the tree is dropped (the variant wraps the
+  tree in one more body);
 - childclass="main" (the root default class by name): "unordered_map::at";
 - several joints in one body become one composite joint (one name, nv > 1);
 - joint armature is read into model.armature (the engine zeroes it, as MuJoCo's is zeroed).
+The Pinocchio engine refuses a file with one of these (reference/engines/pinocchio_mjcf.py)
+rather than judge lagdyn against a misread model.
 """
 from __future__ import annotations
 
@@ -163,12 +165,47 @@ def test_arm_matches_pinocchio(name, tmp_path):
     assert max(worst(robot, eng).values()) <= cf.RTOL
 
 
-def test_pinocchio_counts_geoms_of_every_group(tmp_path):
-    """Why the variant drops the group-3 geom: with it, Pinocchio's M differs (a 64 kg cube)."""
-    robot = arm("geom_arm")
-    eng = reference.engine("pinocchio", robot)
-    q = np.zeros(robot.dof)
-    assert np.abs(eng.mass_matrix(q) - robot.mass_matrix(q)).max() > 1.0
+GAPS = {   # MJCF body text -> the reason the Pinocchio engine gives (reference/engines/pinocchio_mjcf.py)
+    "eulerseq": ('<compiler angle="radian" eulerseq="zYx"/>', '<body name="a" euler="0.5 0.6 0.7">{j}</body>',
+                 "reads fixed (upper-case) axes as moving ones"),
+    "axisangle": ("", '<body name="a" axisangle="1 1 0 40">{j}</body>', "axisangle in degrees"),
+    "frame": ("", '<body name="a">{j}<frame euler="20 30 0"><body name="b">{j2}</body></frame></body>',
+              "<frame>: Pinocchio ignores it"),
+    "group": ('<compiler inertiagrouprange="0 2"/>', '<body name="a"><joint name="j1" axis="0 1 0"/>'
+              '<geom type="box" size="0.1 0.2 0.3" pos="0.2 0 0"/><geom type="sphere" size="0.2" pos="0 0 0.3" group="3"/></body>',
+              "Pinocchio counts every geom's inertia"),
+    "top pose": ("", '<body name="b" euler="30 40 50"><inertial pos="0 0 0" mass="1" diaginertia="0.1 0.1 0.1"/>'
+                 '<body name="a">{j}</body></body>', "drops its orientation"),
+    "two trees": ("", '<body name="a">{j}</body><body name="b" pos="1 0 0">{j2}</body>', "keeps one tree"),
+    "two joints": ("", '<body name="a"><joint name="j1" axis="0 1 0"/><joint name="j2" axis="1 0 0"/>'
+                   '<inertial pos="0.1 0.2 0.3" mass="1" diaginertia="0.1 0.2 0.25"/></body>', "composite joint"),
+}
+JOINT = '<joint name="j1" axis="0 1 0"/><inertial pos="0.1 0.2 0.3" mass="1" diaginertia="0.1 0.2 0.25"/>'
+JOINT2 = '<joint name="j2" axis="1 1 0"/><inertial pos="0.3 0.1 0" mass="2" diaginertia="0.1 0.2 0.25"/>'
+
+
+@pytest.mark.parametrize("case", list(GAPS))
+def test_pinocchio_engine_refuses_what_its_parser_misreads(case, tmp_path):
+    """The Pinocchio engine refuses the file with the reason, and the reason is real: Pinocchio's
+    own model of it disagrees with MuJoCo's (which agrees with lagdyn) or lacks joints."""
+    import pinocchio as pin
+    compiler, body, reason = GAPS[case]
+    p = tmp_path / "gap.xml"
+    p.write_text(f"<mujoco>{compiler}<worldbody>{body.format(j=JOINT, j2=JOINT2)}</worldbody></mujoco>")
+    robot = lagdyn.load(p)
+    with pytest.raises(reference.EngineError, match="not read as MuJoCo reads it") as info:
+        reference.engine("pinocchio", robot)
+    assert reason in str(info.value)
+    worst(robot, reference.engine("mujoco", robot), 3)                    # lagdyn = MuJoCo
+    model = pin.buildModelFromMJCF(str(p))
+    names = [model.names[i] for i in range(1, model.njoints)]
+    if names != robot.joint_names:
+        return                                                            # joints lost or merged
+    data, q = model.createData(), np.full(robot.dof, 0.3)
+    model.gravity = pin.Motion(robot.g, np.zeros(3))
+    diff = max(np.abs(pin.crba(model, data, q) - robot.mass_matrix(q)).max(),
+               np.abs(pin.computeGeneralizedGravity(model, data, q) - robot.gravity(q)).max())
+    assert diff > 1e-3
 
 
 def test_arm_features_are_as_written():
@@ -456,7 +493,7 @@ def test_export_in_both_engines(name, load, tmp_path):
     robot = load_mjcf(p)
     for e in ("mujoco", "pinocchio"):
         if e == "pinocchio" and sum(j.parent < 0 for j in robot.joints) > 1:
-            with pytest.raises(reference.EngineError, match="no joint named"):   # one tree only
+            with pytest.raises(reference.EngineError, match="keeps one tree"):
                 reference.engine(e, robot)
             root = ET.parse(p).getroot()
             wrap_tree(root)

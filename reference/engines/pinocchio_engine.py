@@ -27,6 +27,10 @@ class PinocchioEngine(Engine):
     def __init__(self, robot, exported: bool = False):
         super().__init__(robot)
         file = str(robot.source or robot.name)
+        if robot.kind == "mjcf" and not exported:
+            from .pinocchio_mjcf import gap
+            if gap(robot.source):                         # a file Pinocchio would misread
+                raise EngineError(self.name, file, f"not read as MuJoCo reads it: {gap(robot.source)}")
         try:
             if robot.kind == "urdf" and not exported:
                 self.model = pin.buildModelFromUrdf(str(robot.source))
