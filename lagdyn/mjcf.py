@@ -565,9 +565,9 @@ class _Reader:
             if g.tag != "geom":
                 continue
             if self.geom_in_range(g, cc):
-                self.geom(g, self.attrs(g, cc), i, T)
+                self.geom(g, self.attrs(g, cc), i, T, cc)
 
-    def geom(self, g, a, i, T):
+    def geom(self, g, a, i, T, cc):
         where = f"<geom {self.label(g)}>"
         kind = a.get("type", "sphere")
         if a.get("mesh") is not None or kind == "mesh":
@@ -578,7 +578,11 @@ class _Reader:
         if a.get("shellinertia", "false") == "true":
             self.fail(g, f"{where} shellinertia", "shell inertia is not supported")
         size = self.floats(g, a, "size", 3, where, (0, 0, 0), at_least=1)
-        size = np.concatenate([size, np.zeros(3 - size.size)])
+        # fewer than 3 sizes replace the first ones only: the rest stay the class's (MuJoCo)
+        inherited = self.floats(g, self.defaults[g.get("class") or cc].get("geom", {}),
+                                "size", 3, f"{where} (from its class)", (0, 0, 0), at_least=1)
+        inherited = np.concatenate([inherited, np.zeros(3 - inherited.size)])
+        size = np.concatenate([size, inherited[size.size:]])
         fromto = self.floats(g, a, "fromto", 6, where)
         if fromto is not None:
             if kind == "sphere":

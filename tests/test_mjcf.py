@@ -292,6 +292,33 @@ def test_geom_inertia_like_mujoco(geom, mass, diag, tmp_path):
                                atol=1e-14 * np.abs(link.inertia).max())
 
 
+@pytest.mark.parametrize("compiler, body", [
+    # inertiafromgeom="true": the geoms, not the <inertial>
+    ('angle="radian" inertiafromgeom="true"', '<body><joint/><inertial pos="0 0 0" mass="9" diaginertia="1 1 1"/>'
+     '<geom type="box" size="0.1 0.2 0.3" pos="0.1 0 0"/></body>'),
+    # geom defaults through class, childclass on a body and on a frame, nested classes
+    ('angle="radian"', '<body childclass="heavy"><joint/><geom type="box" size="0.1 0.05 0.02"/>'
+     '<frame pos="0.2 0 0" euler="0.3 0 0" childclass="light"><geom size="0.05"/><geom class="heavy" size="0.04"/></frame>'
+     '<geom class="main" type="cylinder" size="0.02 0.1" pos="0 0 0.3"/></body>'),
+    # a mesh geom is no matter when the body has an <inertial> (inertiafromgeom="auto")
+    ('', '<body><joint/><inertial pos="0 0.1 0" mass="2" diaginertia="0.1 0.2 0.25"/><geom type="mesh" mesh="m"/></body>'),
+])
+def test_inertia_sources_like_mujoco(compiler, body, tmp_path):
+    defaults = ('<default><geom density="800"/><default class="heavy"><geom density="7800"/>'
+                '<default class="light"><geom density="50" type="ellipsoid" size="0.05 0.03 0.02"/></default></default></default>')
+    mesh_free = body.replace('<geom type="mesh" mesh="m"/>', "")
+    text = f"<mujoco><compiler {compiler}/>{defaults}<worldbody>{body}</worldbody></mujoco>"
+    link = _lagdyn(text, tmp_path).links[0]
+    m = mujoco.MjModel.from_xml_string(text.replace(body, mesh_free))      # MuJoCo needs the mesh file
+    d = mujoco.MjData(m)
+    mujoco.mj_kinematics(m, d)
+    assert link.mass == pytest.approx(m.body_mass[1], rel=1e-14)
+    np.testing.assert_allclose(link.com, d.xipos[1], rtol=0, atol=1e-16)
+    R = d.ximat[1].reshape(3, 3)
+    np.testing.assert_allclose(link.inertia, R @ np.diag(m.body_inertia[1]) @ R.T, rtol=0,
+                               atol=1e-14 * np.abs(link.inertia).max())
+
+
 def test_capsule_has_hemispherical_caps(tmp_path):
     """MuJoCo's capsule: a cylinder of length 2h and two hemispheres, each at its end
     (I_xx of a hemisphere about its own centre of mass, shifted by h + 3r/8)."""
