@@ -30,6 +30,7 @@ one line, like every other mistake (`RobotFileError` naming file, element and fi
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 import xml.etree.ElementTree as ET
 from pathlib import Path
@@ -470,7 +471,8 @@ class _Reader:
             sname = sub.get("name") or f"body{self.body_count}"
             scc = sub.get("childclass", cc)
             self.check_class(sub, scc)
-            self.joints[i].post = self.joints[i].post @ self.pose(sub, sub.attrib, f"body '{sname}'")
+            j = self.joints[i]
+            self.joints[i] = dataclasses.replace(j, post=j.post @ self.pose(sub, sub.attrib, f"body '{sname}'"))
             self.link_names[i] = sname
             self.own_parts(sub, i, np.eye(4), scc, sname)
             self.children(sub, i, np.eye(4), scc)

@@ -52,6 +52,12 @@ def arm(name):
     return lagdyn.load(HERE / f"{name}.xml")
 
 
+def with_source(robot, source):
+    """The same robot read from another file (the constructor's keywords: robots are not mutated)."""
+    return lagdyn.Robot(name=robot.name, joints=robot.joints, links=robot.links, g=robot.g, base=robot.base,
+                        source=str(source), kind=robot.kind)
+
+
 def worst(robot, eng, states=STATES, seed=0):
     """{quantity: worst relative error} of lagdyn vs the engine over sampled states (asserting)."""
     out = {}
@@ -146,7 +152,7 @@ def test_arm_matches_mujoco(name):
 def test_pinocchio_variant_means_the_same(name, tmp_path):
     robot = arm(name)
     variant = pinocchio_variant(HERE / f"{name}.xml", tmp_path / f"{name}.xml", split=False)
-    eng = reference.engine("mujoco", dataclasses.replace(robot, source=str(variant)))
+    eng = reference.engine("mujoco", with_source(robot, str(variant)))
     assert max(worst(robot, eng, 4).values()) <= cf.RTOL
     split = load_mjcf(pinocchio_variant(HERE / f"{name}.xml", tmp_path / "split.xml"))
     assert split.joint_names == robot.joint_names
@@ -160,7 +166,7 @@ def test_pinocchio_variant_means_the_same(name, tmp_path):
 def test_arm_matches_pinocchio(name, tmp_path):
     robot = arm(name)
     variant = pinocchio_variant(HERE / f"{name}.xml", tmp_path / f"{name}.xml")
-    eng = reference.engine("pinocchio", dataclasses.replace(robot, source=str(variant)))
+    eng = reference.engine("pinocchio", with_source(robot, str(variant)))
     assert eng.source.startswith("original MJCF via pinocchio")
     assert max(worst(robot, eng).values()) <= cf.RTOL
 
@@ -460,7 +466,7 @@ def generated_arms(draw):
             + '"/><worldbody>' + "".join(xml) + "".join(close) + "</worldbody></mujoco>")
 
 
-@settings(max_examples=examples(0.3))
+@settings(max_examples=examples())
 @given(generated_arms())
 def test_generated_arms_match_mujoco(text):
     import tempfile
@@ -502,9 +508,10 @@ def test_export_reads_back_exactly(name, load, tmp_path):
         np.testing.assert_array_equal(b.com, a.com)
         upper = np.triu(inertia) + np.triu(inertia, 1).T          # fullinertia holds the upper triangle
         np.testing.assert_array_equal(b.inertia, upper)
-    exact = dataclasses.replace(robot, links=[dataclasses.replace(l, mass=_floored(l)[0],
-                                                                  inertia=np.triu(_floored(l)[1]) + np.triu(_floored(l)[1], 1).T)
-                                              for l in robot.links])
+    written = [dataclasses.replace(l, mass=_floored(l)[0], inertia=np.triu(_floored(l)[1]) + np.triu(_floored(l)[1], 1).T)
+               for l in robot.links]                   # the numbers the file holds
+    exact = lagdyn.Robot(name=robot.name, joints=robot.joints, links=written, g=robot.g, base=robot.base,
+                         source=robot.source, kind=robot.kind)
     for q, qd, qdd in zip(*cf.sample_states(robot, 4)):
         a, b = cf.lagdyn_values(exact, q, qd, qdd), cf.lagdyn_values(back, q, qd, qdd)
         s = cf.scales(exact, a, q, qd, qdd)
@@ -525,7 +532,7 @@ def test_export_in_both_engines(name, load, tmp_path):
             root = ET.parse(p).getroot()
             wrap_tree(root)
             ET.ElementTree(root).write(tmp_path / "wrapped.xml")
-            robot = dataclasses.replace(robot, source=str(tmp_path / "wrapped.xml"))
+            robot = with_source(robot, str(tmp_path / "wrapped.xml"))
         eng = reference.engine(e, robot)
         assert eng.source.startswith("original MJCF")
         worst(robot, eng, 3)
