@@ -148,6 +148,36 @@ def test_arm_matches_mujoco(name):
     assert max(worst(robot, eng).values()) <= cf.RTOL
 
 
+def test_mujocos_own_test_model_made_fixed_base(tmp_path):
+    """MuJoCo's testdata/model.xml (shipped in its wheel: defaults, springs, armature, tendons,
+    actuators, equality, sensors, gravcomp), with its free and ball joints made fixed/hinges, its
+    mesh geom a sphere and its keyframe (sized for the free joints) removed."""
+    import re
+    src = Path(mujoco.__file__).parent / "testdata" / "model.xml"
+    if not src.is_file():
+        pytest.skip("this mujoco wheel ships no testdata/model.xml")
+    text = re.sub(r"<freejoint[^>]*/>", "", src.read_text())
+    text = re.sub(r"<keyframe>.*?</keyframe>", "", text, flags=re.S)
+    text = text.replace('type="ball"', 'type="hinge"').replace('type="mesh" mesh="icosahedron"', 'type="sphere"')
+    p = tmp_path / "model.xml"
+    p.write_text(text)
+    robot = lagdyn.load(p)
+    assert robot.dof == 11 and any("armature=1 ignored" in w for w in robot.warnings)
+    assert max(worst(robot, reference.engine("mujoco", robot), 6).values()) <= cf.RTOL
+
+
+def test_armature_of_a_simple_body_is_zeroed_in_mujoco(tmp_path):
+    """MuJoCo keeps a "simple" body's armature in dof_M0, which enters M: the engine derives the
+    constants again after zeroing it (mj_setConst)."""
+    p = tmp_path / "slider.xml"
+    p.write_text('<mujoco><worldbody><body><joint type="slide" axis="0 0 1" armature="1"/>'
+                 '<geom size="0.1"/></body></worldbody></mujoco>')
+    robot = lagdyn.load(p)
+    eng = reference.engine("mujoco", robot)
+    assert eng.model.body_simple[1] != 0                # the case MuJoCo treats apart
+    np.testing.assert_allclose(eng.mass_matrix(np.zeros(1)), [[4000 / 3 * math.pi * 1e-3]], rtol=1e-14)
+
+
 @pytest.mark.parametrize("name", ARMS)
 def test_pinocchio_variant_means_the_same(name, tmp_path):
     robot = arm(name)

@@ -142,6 +142,9 @@ class MujocoEngine(Engine):
         m.opt.disableflags |= int(DISABLED)
         m.opt.gravity[:] = np.asarray(robot.g, float)
         self.data = mujoco.MjData(m)
+        # constants derived at compile time keep the old armature (dof_M0 of a "simple" body
+        # enters M directly): derive them again from the zeroed model
+        mujoco.mj_setConst(m, self.data)
         joints = {}
         for j in range(m.njnt):
             if int(m.jnt_type[j]) not in (int(mujoco.mjtJoint.mjJNT_HINGE), int(mujoco.mjtJoint.mjJNT_SLIDE)):

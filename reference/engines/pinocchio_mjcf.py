@@ -36,7 +36,7 @@ def gap(path) -> str | None:
         return "class \"main\" named: Pinocchio's parser fails on it"
     for body in root.iter("body"):
         if len(body.findall("joint")) > 1:
-            return f"body '{body.get('name')}' has several joints: Pinocchio makes one composite joint"
+            return f"body '{body.get('name', '(unnamed)')}' has several joints: Pinocchio makes one composite joint"
     world = root.find("worldbody")
     tops = world.findall("body") if world is not None else []
     if len(tops) > 1:
