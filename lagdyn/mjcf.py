@@ -595,6 +595,8 @@ class _Reader:
                 size[1] = length / 2
             else:                       # box, ellipsoid: MuJoCo makes the cross-section square
                 size[1], size[2] = size[0], length / 2
+            if length < 1e-10:
+                self.fail(g, f"{where} fromto", "the two points are too close (MuJoCo refuses it too)")
             P = _transform(self.z_to(g, b0 - a0, f"{where} fromto"), (a0 + b0) / 2)
         else:
             P = self.pose(g, a, where)

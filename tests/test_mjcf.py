@@ -475,25 +475,71 @@ def test_hostile_nesting_and_size(tmp_path):
 # -- generated arms: random trees against MuJoCo ------------------------------------------------
 @st.composite
 def generated_arms(draw):
-    """An MJCF chain (angles in degrees) with random poses, joints and inertias, at full precision."""
-    f = st.floats(-1, 1, allow_nan=False, allow_infinity=False)
-    pos = lambda: " ".join(repr(draw(f) * 0.3) for _ in range(3))
-    n = draw(st.integers(1, 4))
-    xml, close = [], []
-    for i in range(n):
+    """A random MJCF tree at full precision: poses by every orientation kind, degrees or radians,
+    any eulerseq, one or two hinge/slide joints per body with pos and ref, inertia from an
+    <inertial> (diag or full) or from primitive geoms (pos, orientation or fromto), welded bodies."""
+    # Links are not tiny: lagdyn's fast path (lagdyn.fast) loses about eps·m|p|²/I of a link of
+    # inertia I at distance |p| from frame 0 (a 1 cm sphere 0.9 m away: 2.7e-12 in M; the literal
+    # L1–L10 path: 5e-16).
+    # No coordinate within (0, 1e-4): MuJoCo moves an inertial frame closer than 1e-6 m to its
+    # body frame onto it (body_sameframe), which lagdyn does not (docs/formats.md)
+    f = st.one_of(st.just(0.0), st.floats(1e-4, 1), st.floats(-1, -1e-4))
+    num = lambda scale=1.0, shift=0.0: repr(draw(f) * scale + shift)
+    vec = lambda n, scale=0.3, shift=0.0: " ".join(num(scale, shift) for _ in range(n))
+    degrees = draw(st.booleans())
+    big = 90 if degrees else 1.5
+
+    def orientation():                   # never degenerate: a dominant entry keeps axes apart
         how = draw(st.sampled_from(["euler", "axisangle", "quat", "xyaxes", "zaxis", "none"]))
-        vals = {"euler": 3, "axisangle": 4, "quat": 4, "xyaxes": 6, "zaxis": 3}.get(how, 0)
-        orient = f' {how}="' + " ".join(repr(draw(f) * 90 + 0.5) for _ in range(vals)) + '"' if vals else ""
-        kind = draw(st.sampled_from(["hinge", "slide"]))
-        mass = draw(st.floats(0.1, 5))
-        x, y, z = (draw(st.floats(0.01, 0.3)) for _ in range(3))        # a box's moments: physical
-        inertia = f'diaginertia="{mass * (y * y + z * z)!r} {mass * (x * x + z * z)!r} {mass * (x * x + y * y)!r}"'
-        axis = f"{draw(f) + 1.5!r} {draw(f)!r} {draw(f)!r}"          # never zero
-        xml.append(f'<body name="b{i}" pos="{pos()}"{orient}><joint name="j{i}" type="{kind}" '
-                   f'axis="{axis}" pos="{pos()}"/><inertial pos="{pos()}" mass="{mass!r}" {inertia}/>')
-        close.append("</body>")
-    return ("<mujoco><compiler eulerseq=\"" + draw(st.sampled_from(["xyz", "ZYX", "zxz", "XyZ"]))
-            + '"/><worldbody>' + "".join(xml) + "".join(close) + "</worldbody></mujoco>")
+        d = lambda: num(1, 2.5)
+        values = {"euler": lambda: vec(3, big), "axisangle": lambda: f"{d()} {vec(2, 1)} {num(big)}",
+                  "quat": lambda: f"{d()} {vec(3, 1)}", "xyaxes": lambda: f"{d()} {vec(3, 1)} {d()} {num()}",
+                  "zaxis": lambda: f"{vec(2, 1)} {d()}"}
+        return f' {how}="{values[how]()}"' if how != "none" else ""
+
+    def mass_of():
+        if draw(st.booleans()):
+            m = draw(st.floats(0.1, 5))
+            x, y, z = (draw(st.floats(0.05, 0.3)) for _ in range(3))    # a box's moments: physical
+            d = (m * (y * y + z * z), m * (x * x + z * z), m * (x * x + y * y))
+            if draw(st.booleans()):
+                return f'<inertial pos="{vec(3)}"{orientation()} mass="{m!r}" diaginertia="{d[0]!r} {d[1]!r} {d[2]!r}"/>'
+            w = np.array([draw(f) + 1.5, draw(f), draw(f), draw(f)])     # a turned box: fullinertia
+            q = w / np.linalg.norm(w)
+            Rm = np.zeros(9)
+            mujoco.mju_quat2Mat(Rm, q)
+            I = Rm.reshape(3, 3) @ np.diag(d) @ Rm.reshape(3, 3).T
+            full = " ".join(repr(float(v)) for v in (I[0, 0], I[1, 1], I[2, 2], I[0, 1], I[0, 2], I[1, 2]))
+            return f'<inertial pos="{vec(3)}" mass="{m!r}" fullinertia="{full}"/>'
+        out = ""
+        for _ in range(draw(st.integers(1, 2))):
+            kind = draw(st.sampled_from(["sphere", "capsule", "cylinder", "box", "ellipsoid"]))
+            n = {"sphere": 1, "capsule": 2, "cylinder": 2, "box": 3, "ellipsoid": 3}[kind]
+            size = " ".join(repr(draw(st.floats(0.03, 0.2))) for _ in range(n))
+            place = (f' fromto="{vec(3)} {vec(3, 0.3, 0.5)}"' if kind != "sphere" and draw(st.booleans())
+                     else f' pos="{vec(3)}"{orientation()}')
+            dens = f' density="{draw(st.floats(100, 8000))!r}"' if draw(st.booleans()) else ""
+            out += f'<geom type="{kind}" size="{size}"{place}{dens}/>'
+        return out
+
+    def body(depth, k=[0]):
+        k[0] += 1
+        i = k[0]
+        joints = ""
+        for j in range(draw(st.integers(0 if depth else 1, 2))):
+            kind = draw(st.sampled_from(["hinge", "slide"]))
+            ref = f' ref="{num(big / 3)}"' if draw(st.booleans()) else ""
+            axis = [num(), num(), num()]
+            axis[j] = num(1, 2.5)               # joint j of a body along mostly axis j: never parallel
+            joints += (f'<joint name="j{i}_{j}" type="{kind}" axis="{" ".join(axis)}" '
+                       f'pos="{vec(3)}"{ref}/>')
+        kids = "".join(body(depth + 1) for _ in range(draw(st.integers(0, 2 if depth < 2 else 0))))
+        pos = vec(3, 0.3, 0.5) if depth == 0 else vec(3)     # away from frame 0's origin: G has a scale
+        return f'<body name="b{i}" pos="{pos}"{orientation()}>{joints}{mass_of()}{kids}</body>'
+
+    seq = draw(st.sampled_from(["xyz", "ZYX", "zxz", "XyZ", "yzy"]))
+    angle = "degree" if degrees else "radian"
+    return f'<mujoco><compiler angle="{angle}" eulerseq="{seq}"/><worldbody>{body(0)}</worldbody></mujoco>'
 
 
 @settings(max_examples=examples())
