@@ -444,7 +444,8 @@ class _Reader:
             n = np.linalg.norm(axis)
             if n < 1e-14:
                 self.fail(jel, f"{jw} axis", "expected a non-zero axis")
-            axis = axis / n
+            if abs(n - 1) > 4e-16:                # a unit axis as written (export) stays as written
+                axis = axis / n
             p = self.floats(jel, a, "pos", 3, jw, (0, 0, 0))
             unit = self.angle if jtype == "hinge" else (lambda x: x)
             ref = unit(float(self.floats(jel, a, "ref", 1, jw, (0,))[0]))

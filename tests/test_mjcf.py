@@ -9,7 +9,7 @@ in MuJoCo is the same; MuJoCo checks that too. What it lacks, found while writin
 - inertiagrouprange: every geom counts, whatever its group;
 - <frame>: ignored, with the bodies it holds;
 - eulerseq with upper-case (fixed) axes: read as lower-case (moving) ones; axisangle: its angle
-  is not converted from degrees;
+  is not converted from degrees, its axis not normalised;
 - a body with no <inertial> and no geom: refused ("Cannot get inertia from geom"), even under
   inertiafromgeom="false" (lagdyn's export writes a zero <inertial> there);
 - several bodies directly under <worldbody>: only one tree is kept (baxter's export);
@@ -40,6 +40,7 @@ from lagdyn.errors import RobotFileError
 from lagdyn.export import MJCF_MIN_INERTIA, MJCF_MIN_MASS, _mjcf_inertial, to_mjcf
 from lagdyn.mjcf import MAX_DEPTH, load_mjcf
 from reference import conformance as cf
+from reference.engines.pinocchio_mjcf import gap as pinocchio_gap
 from strategies import examples
 
 HERE = Path(__file__).parent / "mjcf"
@@ -205,6 +206,9 @@ GAPS = {   # MJCF body text -> the reason the Pinocchio engine gives (reference/
     "eulerseq": ('<compiler angle="radian" eulerseq="zYx"/>', '<body name="a" euler="0.5 0.6 0.7">{j}</body>',
                  "reads fixed (upper-case) axes as moving ones"),
     "axisangle": ("", '<body name="a" axisangle="1 1 0 40">{j}</body>', "axisangle in degrees"),
+    "axisangle axis": ('<compiler angle="radian"/>', '<body name="a" axisangle="2 0 0 0.7">'
+                       '<joint name="j1" axis="1 0 0" pos="0 0 0.3"/><geom size="0.1"/></body>',
+                       "Pinocchio does not normalise it"),
     "frame": ("", '<body name="a">{j}<frame euler="20 30 0"><body name="b">{j2}</body></frame></body>',
               "<frame>: Pinocchio ignores it"),
     "group": ('<compiler inertiagrouprange="0 2"/>', '<body name="a"><joint name="j1" axis="0 1 0"/>'
@@ -550,8 +554,9 @@ def test_generated_arms_match_mujoco(text):
         p = Path(d) / "gen.xml"
         p.write_text(text)
         robot = lagdyn.load(p)
-        eng = reference.engine("mujoco", robot)
-        worst(robot, eng, 3)
+        worst(robot, reference.engine("mujoco", robot), 3)
+        if pinocchio_gap(p) is None:             # Pinocchio too, where it reads the file as MuJoCo does
+            worst(robot, reference.engine("pinocchio", robot), 3)
 
 
 # -- lagdyn export's MJCF ----------------------------------------------------------------------
@@ -560,11 +565,12 @@ def _floored(link):
     return mass, inertia
 
 
-@pytest.mark.parametrize("name", EXPORTED)
+@pytest.mark.parametrize("name", EXPORTED + ARMS)
 def test_export_reads_back_exactly(name, load, tmp_path):
     """The model's numbers (frames, axes, limits, inertials, gravity) as written, to rounding of
-    the quaternion (pre/post within 1e-15), and M, C, G within 1e-12."""
-    robot = load(name)
+    the quaternion (pre/post within 1e-15), and M, C, G within 1e-12: every bundled robot, and
+    the MJCF arms written back as MJCF."""
+    robot = arm(name) if name in ARMS else load(name)
     p = tmp_path / f"{name}.xml"
     p.write_text(to_mjcf(robot))
     back = load_mjcf(p)

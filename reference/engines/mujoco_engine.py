@@ -93,13 +93,13 @@ def resolve_mesh(uri: str, urdf_dir: Path) -> Path | None:
     return p if uri and p.is_file() else None
 
 
-def _compile(text: str, warnings: list[str]):
+def _compile(text: str | None, warnings: list[str], path=None):
     """MjModel from XML text; MuJoCo's compiler warnings go to `warnings` (not to stdout and
     MUJOCO_LOG.TXT)."""
     previous = mujoco.get_mju_user_warning()
     mujoco.set_mju_user_warning(lambda msg: warnings.append("MuJoCo: " + " ".join(str(msg).split())))
     try:
-        return mujoco.MjModel.from_xml_string(text)
+        return mujoco.MjModel.from_xml_path(str(path)) if path else mujoco.MjModel.from_xml_string(text)
     finally:
         mujoco.set_mju_user_warning(previous)
 
@@ -117,7 +117,7 @@ class MujocoEngine(Engine):
                 self.warnings += notes
                 self.source = "original URDF via MuJoCo's URDF importer (compiler options added in memory)"
             elif robot.kind == "mjcf" and not exported:     # the original file, by MuJoCo's compiler
-                self.model = mujoco.MjModel.from_xml_path(str(robot.source))
+                self.model = _compile(None, self.warnings, path=robot.source)
                 self.source = "original MJCF via mujoco.MjModel.from_xml_path"
             else:
                 from lagdyn.export import to_mjcf

@@ -29,6 +29,11 @@ def gap(path) -> str | None:
         return f"eulerseq=\"{seq}\": Pinocchio reads fixed (upper-case) axes as moving ones"
     if comp.get("angle", "degree") == "degree" and any(el.get("axisangle") for el in root.iter()):
         return "axisangle in degrees: Pinocchio takes the angle as radians"
+    for el in root.iter():
+        if el.get("axisangle"):
+            axis = [float(x) for x in el.get("axisangle").split()[:3]]
+            if abs(sum(a * a for a in axis) - 1) > 1e-12:
+                return "axisangle with an axis of length ≠ 1: Pinocchio does not normalise it"
     lo, hi = (float(x) for x in comp.get("inertiagrouprange", "0 5").split()[:2])
     if any(not lo <= float(g.get("group", "0")) <= hi for g in root.iter("geom")):
         return "a geom outside inertiagrouprange: Pinocchio counts every geom's inertia"
