@@ -36,6 +36,12 @@ def test_pinocchio_names(ours):
     m.gravity = pin.Motion(r.g, np.zeros(3))
     close = lambda a, b: np.testing.assert_allclose(a, b, atol=1e-10)
     close(np.triu(pin.crba(m, d, Q)), np.triu(ours["M"]))
+    if pin.__version__.startswith("4."):
+        close(pin.crba(m, d, Q), ours["M"])                                  # 4.x: the whole matrix
+    m0 = m.copy()
+    m0.gravity = pin.Motion.Zero()
+    close(pin.rnea(m0, m0.createData(), Q, np.zeros(6), A), ours["M"] @ A)
+    close(pin.rnea(m0, m0.createData(), Q, V, np.zeros(6)), ours["C"])      # C without gravity
     close(pin.rnea(m, d, Q, V, A), ours["tau"])
     close(pin.nle(m, d, Q, V), ours["C"] + ours["G"])                      # with gravity
     close(pin.computeGeneralizedGravity(m, d, Q), ours["G"])
