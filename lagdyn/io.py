@@ -1,5 +1,5 @@
-"""`lagdyn.load`: a robot from a path (.yaml/.yml robot file, .urdf, .xml/.mjcf MJCF, .xacro) or a
-name that `lagdyn robots` lists."""
+"""`lagdyn.load`: a robot from a path (.yaml/.yml robot file, .urdf, .xml/.mjcf MJCF — an .xml
+holding a <robot> is read as URDF —, .xacro) or a name that `lagdyn robots` lists."""
 from __future__ import annotations
 
 import difflib
@@ -67,5 +67,11 @@ def load(path, xacro_args: dict | None = None, packages: dict | None = None) -> 
         return load_urdf(p)
     if suffix in (".xml", ".mjcf"):
         from .mjcf import load_mjcf
-        return load_mjcf(p)
+        try:
+            return load_mjcf(p)
+        except RobotFileError as e:
+            if suffix == ".xml" and e.where == "<robot>":       # a URDF saved as .xml
+                from .urdf import load_urdf
+                return load_urdf(p)
+            raise
     raise RobotFileError(str(p), "", f"unknown kind of file '{suffix}' (expected {KINDS})")

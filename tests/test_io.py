@@ -29,6 +29,13 @@ def test_mjcf_suffix_too(tmp_path):
     assert lagdyn.load(p).kind == "mjcf"
 
 
+def test_a_urdf_saved_as_xml_is_read_as_urdf(tmp_path):
+    p = tmp_path / "arm.xml"
+    p.write_text((TESTS / "xacro/arm3.urdf").read_text())
+    robot = lagdyn.load(p)
+    assert robot.kind == "urdf" and robot.joint_names == ["shoulder", "elbow", "slide"]
+
+
 def test_unknown_suffix(tmp_path):
     p = tmp_path / "arm.sdf"
     p.write_text("<sdf/>")

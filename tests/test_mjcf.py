@@ -413,7 +413,7 @@ BODY = '<body name="b"><joint name="j"/><inertial pos="0 0 0" mass="1" diaginert
     ('<mujoco><compiler angle="gradian"/><worldbody/></mujoco>', "<compiler> angle: expected 'degree'"),
     ('<mujoco><compiler balanceinertia="true"/><worldbody/></mujoco>', "<compiler> balanceinertia"),
     ('<mujoco><worldbody><body><geom size="1"/></body></worldbody></mujoco>', "no hinge or slide joint"),
-    ('<robot name="x"/>', "<robot>: expected a <mujoco> root element"),
+    ('<sdf version="1.9"/>', "<sdf>: expected a <mujoco> root element"),
     ('<mujoco><worldbody>', "not valid XML"),
     ('<!DOCTYPE m [<!ENTITY a "aaaa">]><mujoco/>', "DOCTYPE/ENTITY declarations are not MJCF"),
     ('<mujoco><worldbody><body name="b"><joint range="5 1"/><inertial pos="0 0 0" mass="1" '
