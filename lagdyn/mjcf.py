@@ -305,6 +305,7 @@ class _Reader:
     # -- the model ----------------------------------------------------------------------------------
     def robot(self) -> Robot:
         root = self.parse(self.main, ())
+        self.check_depth(root, str(self.main))        # the whole model, includes in place
         comp = {}
         for c in root.findall("compiler"):
             comp.update(c.attrib)

@@ -462,6 +462,29 @@ def test_an_error_in_an_included_file_names_that_file(tmp_path):
     assert str(info.value).startswith(str(tmp_path / "arm.xml")) and "axis: expected a non-zero axis" in str(info.value)
 
 
+def test_nesting_through_includes_is_bounded(tmp_path):
+    """Each file shallow, the whole deep: refused by name, not by Python's recursion limit."""
+    levels = MAX_DEPTH // 2
+    chain = "<body><joint/>" * levels + "{}" + "</body>" * levels
+    (tmp_path / "main.xml").write_text("<mujoco><worldbody>" + chain.format('<include file="f1.xml"/>')
+                                       + "</worldbody></mujoco>")
+    for k in range(1, 4):
+        inner = f'<include file="f{k + 1}.xml"/>' if k < 3 else ""
+        (tmp_path / f"f{k}.xml").write_text("<mujoco>" + chain.format(inner) + "</mujoco>")
+    with pytest.raises(RobotFileError, match=f"nested deeper than {MAX_DEPTH}"):
+        lagdyn.load(tmp_path / "main.xml")
+
+
+def test_repeated_include_is_refused_as_mujoco_does(tmp_path):
+    (tmp_path / "main.xml").write_text('<mujoco><worldbody><body name="a"><joint/><include file="g.xml"/>'
+                                       '</body><body name="b"><joint/><include file="g.xml"/></body></worldbody></mujoco>')
+    (tmp_path / "g.xml").write_text('<mujoco><geom size="0.1"/></mujoco>')
+    with pytest.raises(ValueError, match="already included"):
+        mujoco.MjModel.from_xml_path(str(tmp_path / "main.xml"))
+    with pytest.raises(RobotFileError, match="is included twice"):
+        lagdyn.load(tmp_path / "main.xml")
+
+
 def test_hostile_nesting_and_size(tmp_path):
     deep = tmp_path / "deep.xml"
     deep.write_text("<mujoco><worldbody>" + "<body><joint/>" * (MAX_DEPTH + 5) + "</body>" * (MAX_DEPTH + 5)
