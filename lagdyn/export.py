@@ -166,7 +166,7 @@ def mjcf_floors(robot: Robot) -> list[str]:
     """The links whose mass or inertia `to_mjcf` raises to MuJoCo's minimum, and by how much."""
     out = []
     for link in robot.links:
-        mass, inertia = _mjcf_inertial(link)
+        mass, inertia = mjcf_inertial(link)
         if mass != link.mass:
             out.append(f"link '{link.name}': mass {link.mass:.6g} kg raised to {mass:.1e} kg")
         if not np.array_equal(inertia, link.inertia):
@@ -176,7 +176,8 @@ def mjcf_floors(robot: Robot) -> list[str]:
     return out
 
 
-def _mjcf_inertial(link):
+def mjcf_inertial(link):
+    """(mass, inertia) as `to_mjcf` writes them for the link: raised to MuJoCo's minimum."""
     mass = link.mass if link.mass >= MJCF_MIN_MASS else MJCF_MIN_MASS
     I = np.asarray(link.inertia, float)
     if np.linalg.eigvalsh(I).min() < MJCF_MIN_INERTIA:
@@ -212,7 +213,7 @@ def to_mjcf(robot: Robot) -> str:
             # an explicit zero inertial: a body with none is refused by Pinocchio's MJCF parser
             ET.SubElement(moving, "inertial", pos="0 0 0", mass="0", diaginertia="0 0 0")
             body = ET.SubElement(moving, "body", name=link.name, **_mjcf_pose(joint.post))
-        mass, I = _mjcf_inertial(link)
+        mass, I = mjcf_inertial(link)
         ET.SubElement(body, "inertial", pos=_vec(link.com), mass=_num(mass),
                       fullinertia=_vec([I[0, 0], I[1, 1], I[2, 2], I[0, 1], I[0, 2], I[1, 2]]))
         bodies.append(body)

@@ -37,7 +37,7 @@ from hypothesis import strategies as st
 import lagdyn
 import reference
 from lagdyn.errors import RobotFileError
-from lagdyn.export import MJCF_MIN_INERTIA, MJCF_MIN_MASS, _mjcf_inertial, to_mjcf
+from lagdyn.export import MJCF_MIN_INERTIA, MJCF_MIN_MASS, mjcf_inertial, to_mjcf
 from lagdyn.mjcf import MAX_DEPTH, load_mjcf
 from reference import conformance as cf
 from reference.engines.pinocchio_mjcf import gap as pinocchio_gap
@@ -584,7 +584,7 @@ def test_generated_arms_match_mujoco(text):
 
 # -- lagdyn export's MJCF ----------------------------------------------------------------------
 def _floored(link):
-    mass, inertia = _mjcf_inertial(link)
+    mass, inertia = mjcf_inertial(link)
     return mass, inertia
 
 

@@ -10,7 +10,7 @@ from rich.console import Console
 from rich.table import Table
 
 import lagdyn
-from lagdyn.catalog import ARMS, OTHERS, standard_arms
+from lagdyn.catalog import ARMS, standard_arms
 
 
 def add_arguments(p):
