@@ -22,7 +22,7 @@ ul.failures li { color: #b00020; }
 
 
 def table(header, rows, cls="") -> str:
-    head = "".join(f"<th>{escape(h)}</th>" for h in header)
+    head = "".join(f"<th>{escape(h)}</th>" for h in header) if any(header) else ""
     body = []
     for row in rows:
         cells = []
@@ -31,7 +31,8 @@ def table(header, rows, cls="") -> str:
             mark = c.split(":")[0] if c.startswith(("PASS", "FAIL")) else ""
             cells.append(f'<td class="{mark}">{escape(c)}</td>' if mark else f"<td>{escape(c)}</td>")
         body.append("<tr>" + "".join(cells) + "</tr>")
-    return f'<table class="{cls}"><thead><tr>{head}</tr></thead><tbody>{"".join(body)}</tbody></table>'
+    thead = f"<thead><tr>{head}</tr></thead>" if head else ""
+    return f'<table class="{cls}">{thead}<tbody>{"".join(body)}</tbody></table>'
 
 
 def image(png: bytes, caption: str, name: str) -> str:
@@ -53,13 +54,14 @@ def render(data: dict, figures: dict[str, tuple[bytes, str]]) -> str:
     if data["model"]["warnings"]:
         out.append("<h2>Warnings from reading the file</h2><ul>"
                    + "".join(f"<li>{escape(w)}</li>" for w in data["model"]["warnings"]) + "</ul>")
-    for i, (heading, (header, rows), text) in enumerate(tables.sections(data)):
-        out.append(f"<h2>{escape(heading)}</h2>")
-        if text:
-            out.append(f"<p>{escape(text)}</p>")
-        out.append(table(header, rows) if rows else "<p>(none)</p>")
-        if i == 1 and figures:          # the pictures right after lagdyn vs the engines
-            out.append("<h2>Pictures</h2>")
+    for section in tables.sections(data):
+        header, rows = section.table
+        out.append(f'<h2 id="{section.key}">{escape(section.heading)}</h2>')
+        if section.text:
+            out.append(f"<p>{escape(section.text)}</p>")
+        out.append(table(header, rows, section.key) if rows else "<p>(none)</p>")
+        if section.key == tables.FIGURES_AFTER and figures:
+            out.append('<h2 id="pictures">Pictures</h2>')
             out += [image(png, caption, name) for name, (png, caption) in figures.items()]
     out.append(f"<h2>Reproduce</h2><pre>{escape(data['command'])}</pre>")
     out.append(table(*tables.versions(data)))
