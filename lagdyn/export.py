@@ -202,6 +202,7 @@ def to_mjcf(robot: Robot) -> str:
     top = world
     if names.base_joint:
         top = ET.SubElement(world, "body", name=names.base, **_mjcf_pose(robot.base))
+        ET.SubElement(top, "inertial", pos="0 0 0", mass="0", diaginertia="0 0 0")   # for Pinocchio
     bodies = []
     for i, (joint, link) in enumerate(zip(robot.joints, robot.links)):
         parent = top if joint.parent < 0 else bodies[joint.parent]

@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import re
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
@@ -624,15 +625,16 @@ def test_export_reads_back_exactly(name, load, tmp_path):
             assert np.abs(a[k] - b[k]).max() / s[k] <= cf.RTOL, (name, k)
 
 
-@pytest.mark.parametrize("name", EXPORTED)
+@pytest.mark.parametrize("name", EXPORTED + ARMS)
 def test_export_in_both_engines(name, load, tmp_path):
     """lagdyn reading the export vs MuJoCo and Pinocchio reading the same file."""
     p = tmp_path / f"{name}.xml"
-    p.write_text(to_mjcf(load(name)))
+    p.write_text(to_mjcf(arm(name) if name in ARMS else load(name)))
     robot = load_mjcf(p)
     for e in ("mujoco", "pinocchio"):
-        if e == "pinocchio" and sum(j.parent < 0 for j in robot.joints) > 1:
-            with pytest.raises(reference.EngineError, match="keeps one tree"):
+        if e == "pinocchio" and pinocchio_gap(p):       # several trees, or a turned base
+            assert re.search("keeps one tree|drops its orientation", pinocchio_gap(p))
+            with pytest.raises(reference.EngineError, match="not read as MuJoCo reads it"):
                 reference.engine(e, robot)
             root = ET.parse(p).getroot()
             wrap_tree(root)
