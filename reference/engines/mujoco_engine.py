@@ -13,7 +13,8 @@ Conventions handled here:
   (2) geometry (<visual>/<collision>) whose mesh file cannot be found, or is of a kind MuJoCo
   cannot read, is removed and the count recorded in `warnings`. Geometry has no mass or inertia
   under inertiafromgeom="false". Every <inertial>, <joint>, <origin> and <axis> is left untouched.
-- A DH robot file is compiled from the MJCF written by `lagdyn.export.to_mjcf`.
+- An MJCF robot is compiled from its original file (`MjModel.from_xml_path`, includes resolved
+  by MuJoCo); a DH robot file from the MJCF written by `lagdyn.export.to_mjcf`.
 - Joints are matched by name; MuJoCo's qpos/qvel order is its own body-tree order.
 - Armature, damping, friction loss and joint stiffness are zeroed after compiling, and
   constraints (limits, equalities such as URDF mimic joints, contacts), springs, dampers and
@@ -92,13 +93,13 @@ def resolve_mesh(uri: str, urdf_dir: Path) -> Path | None:
     return p if uri and p.is_file() else None
 
 
-def _compile(text: str, warnings: list[str]):
+def _compile(text: str | None, warnings: list[str], path=None):
     """MjModel from XML text; MuJoCo's compiler warnings go to `warnings` (not to stdout and
     MUJOCO_LOG.TXT)."""
     previous = mujoco.get_mju_user_warning()
     mujoco.set_mju_user_warning(lambda msg: warnings.append("MuJoCo: " + " ".join(str(msg).split())))
     try:
-        return mujoco.MjModel.from_xml_string(text)
+        return mujoco.MjModel.from_xml_path(str(path)) if path else mujoco.MjModel.from_xml_string(text)
     finally:
         mujoco.set_mju_user_warning(previous)
 
@@ -115,15 +116,19 @@ class MujocoEngine(Engine):
                 text, notes = prepare_urdf(Path(robot.source))
                 self.warnings += notes
                 self.source = "original URDF via MuJoCo's URDF importer (compiler options added in memory)"
+            elif robot.kind == "mjcf" and not exported:     # the original file, by MuJoCo's compiler
+                self.model = _compile(None, self.warnings, path=robot.source)
+                self.source = "original MJCF via mujoco.MjModel.from_xml_path"
             else:
                 from lagdyn.export import to_mjcf
                 text = to_mjcf(robot)
                 self.source = "MJCF exported by lagdyn.export.to_mjcf"
                 self.via_export = True
-            self.model = _compile(text, self.warnings)
+            if self.model is None:
+                self.model = _compile(text, self.warnings)
         except (ValueError, ET.ParseError, OSError) as e:
             raise EngineError(self.name, file, f"cannot compile the model ({e})") from None
-        if robot.kind != "urdf" or exported:
+        if robot.kind not in ("urdf", "mjcf") or exported:
             from lagdyn.export import mjcf_floors
             self.warnings += mjcf_floors(robot)
         m = self.model
@@ -138,11 +143,14 @@ class MujocoEngine(Engine):
         m.opt.disableflags |= int(DISABLED)
         m.opt.gravity[:] = np.asarray(robot.g, float)
         self.data = mujoco.MjData(m)
+        # constants derived at compile time keep the old armature (dof_M0 of a "simple" body
+        # enters M directly): derive them again from the zeroed model
+        mujoco.mj_setConst(m, self.data)
         joints = {}
         for j in range(m.njnt):
             if int(m.jnt_type[j]) not in (int(mujoco.mjtJoint.mjJNT_HINGE), int(mujoco.mjtJoint.mjJNT_SLIDE)):
                 raise EngineError(self.name, file, f"joint {m.joint(j).name!r} is not a hinge or slide")
-            joints[m.joint(j).name] = (m.jnt_qposadr[j], 1, m.jnt_dofadr[j])
+            joints[m.joint(j).name or f"joint{j}"] = (m.jnt_qposadr[j], 1, m.jnt_dofadr[j])  # lagdyn's name of an unnamed joint
         self._match_joints(joints, m.nv, file)
         self._M = np.zeros((m.nv, m.nv))
 

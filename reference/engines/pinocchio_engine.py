@@ -4,6 +4,8 @@ Conventions handled here:
 - A URDF robot is parsed from its original file by `pinocchio.buildModelFromUrdf` (Pinocchio's
   own parser, fixed base, mimic joints independent, as lagdyn loads them); a DH robot file is
   first exported by `lagdyn.export.to_urdf` and parsed with `pinocchio.buildModelFromXML`.
+  An MJCF robot is parsed from its original file by `pinocchio.buildModelFromMJCF`; the joint
+  armature it reads into `model.armature` is zeroed (docs/formats.md lists what it reads otherwise).
 - A continuous joint is a JointModelRUB*: nq = 2 with q = (cos θ, sin θ), nv = 1.
 - `crba` fills only the upper triangle of M; the lower one is mirrored here.
 - Gravity is the robot's, `robot.g`, in the model's root frame (lagdyn's frame 0).
@@ -25,10 +27,20 @@ class PinocchioEngine(Engine):
     def __init__(self, robot, exported: bool = False):
         super().__init__(robot)
         file = str(robot.source or robot.name)
+        if robot.kind == "mjcf" and not exported:
+            from .pinocchio_mjcf import gap
+            if gap(robot.source):                         # a file Pinocchio would misread
+                raise EngineError(self.name, file, f"not read as MuJoCo reads it: {gap(robot.source)}")
         try:
             if robot.kind == "urdf" and not exported:
                 self.model = pin.buildModelFromUrdf(str(robot.source))
                 self.source = "original URDF via pinocchio.buildModelFromUrdf"
+            elif robot.kind == "mjcf" and not exported:
+                self.model = pin.buildModelFromMJCF(str(robot.source))
+                self.source = "original MJCF via pinocchio.buildModelFromMJCF"
+                if np.any(self.model.armature != 0):      # read from <joint armature>: not rigid-body
+                    self.warnings.append(f"joint armature set to zero (was up to {np.abs(self.model.armature).max():.6g})")
+                    self.model.armature[:] = 0
             else:
                 from lagdyn.export import to_urdf
                 self.model = pin.buildModelFromXML(to_urdf(robot))
