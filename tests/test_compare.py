@@ -16,7 +16,6 @@ import pytest
 from hypothesis import Phase, given, settings, strategies as st
 
 import lagdyn
-import reference.compare as rc
 from lagdyn import regressor as reg
 from lagdyn import transforms as tf
 from lagdyn.errors import RobotFileError
@@ -282,10 +281,6 @@ def test_compare_checks_its_arguments(bad):
 def test_different_numbers_of_joints_is_bad_input():
     with pytest.raises(RobotFileError, match="same number"):
         compare("puma560", "course_rp", samples=5)
-
-
-def test_the_module_is_callable():
-    assert rc("course_rp", "course_rp", samples=5).data["verdict"]["status"] == SAME_ROBOT
 
 
 # -- the command ----------------------------------------------------------------------------

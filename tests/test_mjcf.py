@@ -40,6 +40,7 @@ import reference
 from lagdyn.errors import RobotFileError
 from lagdyn.export import MJCF_MIN_INERTIA, MJCF_MIN_MASS, mjcf_inertial, to_mjcf
 from lagdyn.mjcf import MAX_DEPTH, load_mjcf
+from checks import assert_conforms
 from reference import conformance as cf
 from reference.engines.pinocchio_mjcf import gap as pinocchio_gap
 from strategies import examples
@@ -64,7 +65,7 @@ def worst(robot, eng, states=STATES, seed=0):
     """{quantity: worst relative error} of lagdyn vs the engine over sampled states (asserting)."""
     out = {}
     for q, qd, qdd in zip(*cf.sample_states(robot, states, seed)):
-        for f in cf.assert_conforms(robot, eng, q, qd, qdd):
+        for f in assert_conforms(robot, eng, q, qd, qdd):
             out[f.quantity] = max(out.get(f.quantity, 0.0), f.error)
     return out
 

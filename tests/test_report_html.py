@@ -16,6 +16,7 @@ from pathlib import Path
 import pytest
 
 import lagdyn
+from reference.engines import engines_for
 from reference.report import write
 from reference.report.run import build
 
@@ -126,7 +127,9 @@ def test_chromium_renders_tables_and_images(reports, tmp_path):
     at = order.index("lagdyn")
     assert order[at + 1:at + 5] == ["pictures", "heatmap_M", "errors", "sweep"]
     assert order.index("verdicts") < at < order.index("lagrange_euler")
-    assert all(v.startswith("PASS: lagdyn, pinocchio and mujoco agree") for v in seen["verdicts"])
+    parties = ", ".join(["lagdyn", *engines_for(lagdyn.load("course_rp"))[:-1]])   # every engine takes it
+    everyone = f"PASS: {parties} and {engines_for(lagdyn.load('course_rp'))[-1]} agree"
+    assert seen["verdicts"] and all(v.startswith(everyone) for v in seen["verdicts"]), seen["verdicts"]
 
 
 @pytest.mark.skipif(CHROMIUM is None and not os.environ.get("CI"),

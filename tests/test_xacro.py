@@ -15,6 +15,7 @@ import reference
 from lagdyn.catalog import robots_dir
 from lagdyn.errors import RobotFileError
 from lagdyn.xacro import expand, expand_to_file
+from checks import assert_conforms
 from reference import conformance as cf
 
 HERE = Path(__file__).parent / "xacro"
@@ -51,7 +52,7 @@ def test_engines_read_the_expanded_urdf():
     for name in ("pinocchio", "mujoco"):
         eng = reference.engine(name, robot)
         for q, qd, qdd in zip(*cf.sample_states(robot, 4)):
-            cf.assert_conforms(robot, eng, q, qd, qdd)
+            assert_conforms(robot, eng, q, qd, qdd)
 
 
 def test_xacro_arguments_change_the_model():
