@@ -14,7 +14,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .model import Robot
+from . import states
+from .description import Description as Robot
 
 
 @dataclass
@@ -33,10 +34,17 @@ class LagrangeEuler:
 
 
 def lagrange_euler(robot: Robot, q, qd, qdd=None) -> LagrangeEuler:
-    """Steps L1–L10 for one configuration (q, q̇, q̈); q̈ = 0 when not given."""
+    """Steps L1–L10 for one configuration (q, q̇, q̈); q̈ = 0 when not given.
+
+    q, q̇, q̈: real, finite numbers (ints or floats) of shape (n,); NaN, ±inf, complex numbers,
+    booleans, None or strings raise ValueError."""
     n = robot.dof
-    q, qd = np.asarray(q, float).reshape(n), np.asarray(qd, float).reshape(n)
-    qdd = np.zeros(n) if qdd is None else np.asarray(qdd, float).reshape(n)
+    named = {"q": q, "qd": qd} if qdd is None else {"q": q, "qd": qd, "qdd": qdd}
+    single, arrays = states.batch(robot, **named)
+    if arrays[0].shape[0] != 1:
+        raise ValueError(f"{robot.name}: lagrange_euler takes one state, q of shape ({n},)")
+    q, qd = arrays[0][0], arrays[1][0]
+    qdd = np.zeros(n) if qdd is None else arrays[2][0]
     anc = [set(robot.path(i)) for i in range(n)]          # joints that move link i
 
     # L1-L2: one homogeneous matrix per joint, ^{i-1}A_i(q_i)

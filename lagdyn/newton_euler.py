@@ -32,7 +32,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .model import Robot
+from . import states
+from .description import Description as Robot
 
 
 @dataclass
@@ -130,18 +131,12 @@ def inward(robot: Robot, fr: Frames, mo: Motion) -> np.ndarray:
 def newton_euler(robot: Robot, q, qd, qdd, gravity: bool = True) -> np.ndarray:
     """τ = M(q) q̈ + C(q, q̇) + G(q) by recursive Newton–Euler; q of shape (n,) or (B, n).
 
-    With gravity=False the base does not accelerate and τ = M q̈ + C."""
-    single, (q, qd, qdd) = batch(robot, q, qd, qdd)
+    q, q̇, q̈: real, finite numbers (ints or floats) of shape (n,) or (B, n); NaN, ±inf, complex
+    numbers, booleans, None or strings raise ValueError. With gravity=False the base does not
+    accelerate and τ = M q̈ + C."""
+    single, (q, qd, qdd) = states.batch(robot, q=q, qd=qd, qdd=qdd)
     fr = frames(robot, q)
     vd_base = -np.asarray(robot.g, float) if gravity else np.zeros(3)
     mo = outward(robot, fr, qd, qdd, vd_base)
     tau = inward(robot, fr, mo)
     return tau[0] if single else tau
-
-
-def batch(robot: Robot, *arrays):
-    """(single, arrays as (B, n)): the batch is the broadcast of the inputs; single when all are (n,)."""
-    from .fast import _batch
-    _, out = _batch(robot, *arrays)
-    return all(np.ndim(a) == 1 for a in arrays), out
-

@@ -29,7 +29,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .model import Robot
+from . import fast, states
+from .description import Description as Robot
+from .newton_euler import frames, outward
 
 ROW_NAMES = ("x", "y", "z", "wx", "wy", "wz")
 ROW_SETS = {"all": (0, 1, 2, 3, 4, 5), "linear": (0, 1, 2), "angular": (3, 4, 5)}
@@ -109,10 +111,10 @@ def task_space(robot: Robot, q, qd, frame=None, rows=None) -> TaskSpace:
     """M_x, C_x, G_x, J and J̇ q̇ of link `frame` (default: the last link) at (q, q̇).
 
     q of shape (n,) or (B, n). `rows` keeps some of the six task directions (e.g. 'linear'
-    for the position of the frame origin only, so that a 3-DoF arm has a square J)."""
-    from .fast import mcg
-    from .newton_euler import batch, frames, outward
-    single, (q, qd) = batch(robot, q, qd)
+    for the position of the frame origin only, so that a 3-DoF arm has a square J). q, q̇: real,
+    finite numbers (ints or floats); NaN, ±inf, complex numbers, booleans, None or strings raise
+    ValueError."""
+    single, (q, qd) = states.batch(robot, q=q, qd=qd)
     k, rows = resolve_frame(robot, frame), resolve_rows(rows)
     fr = frames(robot, q)
     mo = outward(robot, fr, qd, np.zeros_like(qd), np.zeros(3))
@@ -130,7 +132,7 @@ def task_space(robot: Robot, q, qd, frame=None, rows=None) -> TaskSpace:
         b = int(np.argmin(ratio))
         raise TaskSpaceError(f"{where}: J is singular at q = {np.array2string(q[b], precision=4)} "
                              f"(σ_min/σ_max = {ratio[b]:.1e}); the task-space model does not exist there")
-    M, C, G = mcg(robot, q, qd)
+    M, C, G = fast.mcg(robot, q, qd)
     Jt = np.swapaxes(J, -1, -2)
     if r == n:
         form = "J⁻ᵀ M J⁻¹"

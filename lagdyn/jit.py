@@ -1,0 +1,101 @@
+"""How lagdyn's kernels are compiled: numba, cached on disk where a cache can be written.
+
+Kernels compile on first use (importing lagdyn compiles nothing, so `lagdyn --help` is instant).
+numba caches them next to the package (`__pycache__`) or under the user's cache folder; where
+neither can be written (a read-only install with an unwritable HOME) they are cached in a
+private temporary folder instead, and the first compilation says so in one line. The first
+compilation in a process also says, once, that it is compiling; `compile_times()` reports the
+seconds spent per kernel (own time, callees excluded).
+"""
+from __future__ import annotations
+
+import os
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numba
+from numba.core import event
+
+_notes: list[str] = []
+_said = False
+_times: dict[str, float] = {}
+_stack: list[list] = []
+
+
+def _writable(folder: Path) -> bool:
+    """As numba tests a cache folder: it can be created and a file made in it."""
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        tempfile.TemporaryFile(dir=folder).close()
+        return True
+    except OSError:
+        return False
+
+
+def _private_temp() -> Path:
+    """/tmp/lagdyn-numba-<uid>, ours alone (0700); a fresh folder if that one is not ours."""
+    folder = Path(tempfile.gettempdir()) / f"lagdyn-numba-{os.getuid()}"
+    try:
+        folder.mkdir(mode=0o700, exist_ok=True)
+        st = folder.stat()
+        if st.st_uid == os.getuid() and not st.st_mode & 0o022 and _writable(folder):
+            return folder
+    except OSError:
+        pass
+    return Path(tempfile.mkdtemp(prefix="lagdyn-numba-"))
+
+
+def _choose_cache() -> None:
+    """Point numba at a temporary cache when none of its own places is writable."""
+    if numba.config.CACHE_DIR and _writable(Path(numba.config.CACHE_DIR)):
+        return
+    if _writable(Path(__file__).parent / "__pycache__"):
+        return
+    from numba.misc.appdirs import AppDirs
+    if _writable(Path(AppDirs(appname="numba", appauthor=False).user_cache_dir)):
+        return
+    folder = _private_temp()
+    numba.config.CACHE_DIR = str(folder)
+    _notes.append(f"lagdyn: warning: neither the package folder nor the user's cache folder is "
+                  f"writable; compiled kernels are cached in {folder} (set NUMBA_CACHE_DIR to choose)")
+
+
+class _Listener(event.Listener):
+    """Says once that lagdyn compiles, and times each kernel's compilation."""
+
+    def on_start(self, ev):
+        d = ev.data["dispatcher"]
+        if getattr(d.py_func, "__module__", "").startswith("lagdyn."):
+            global _said
+            if not _said:
+                _said = True
+                for note in _notes:
+                    print(note, file=sys.stderr)
+                print("lagdyn: compiling the numeric kernels (first run only; cached afterwards)…",
+                      file=sys.stderr, flush=True)
+            _stack.append([d.py_func.__name__, time.perf_counter(), 0.0])
+
+    def on_end(self, ev):
+        d = ev.data["dispatcher"]
+        if _stack and getattr(d.py_func, "__module__", "").startswith("lagdyn."):
+            name, t0, inner = _stack.pop()
+            spent = time.perf_counter() - t0
+            _times[name] = _times.get(name, 0.0) + spent - inner
+            if _stack:
+                _stack[-1][2] += spent
+
+
+def compile_times() -> dict[str, float]:
+    """Seconds spent compiling each lagdyn kernel in this process (0 entries: loaded from cache)."""
+    return dict(_times)
+
+
+def kernel(f):
+    """numba.njit(cache=True) without fastmath: results must equal the literal path's."""
+    return numba.njit(cache=True, fastmath=False, error_model="numpy")(f)
+
+
+_choose_cache()
+event.register("numba:compile", _Listener())
