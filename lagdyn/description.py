@@ -9,8 +9,9 @@ Standard DH:  pre = I,              exp(Q q) = Rz(q) | Tz(q),  post = Rz(θ) Tz(
 Modified DH:  pre = Rx(α) Tx(a),    exp(Q q) = Rz(q) | Tz(q),  post = Rz(θ) Tz(d)
 URDF:         pre = <origin>,       exp(Q q) about/along <axis>, post = I
 
-A description is fixed once built: its arrays are read-only copies, its lists are tuples, and
-assigning any attribute raises. A variant is a new object (`dataclasses.replace(link, mass=...)`,
+A description is fixed once built: its arrays are read-only copies, its joints and links are
+tuples, and assigning any attribute raises (the loader's `warnings` and the file's `parameters`
+are plain copies: messages and names for display, read by no algorithm). A variant is a new object (`dataclasses.replace(link, mass=...)`,
 `robot.replace(g=...)`), so what is computed from a robot once (lagdyn.arrays) never goes stale
 and nothing has to be re-checked per call. This module is the bottom layer: it imports no
 algorithm; `lagdyn.model.Robot` adds the methods.
@@ -123,7 +124,7 @@ class Description(Fixed):
     source: str = ""                       # file it came from
     kind: str = "dh"                       # "dh" | "mdh" | "urdf" | "mjcf"
     parameters: dict = field(default_factory=dict)   # named numbers of the file (for display)
-    warnings: tuple[str, ...] = ()
+    warnings: list[str] = field(default_factory=list)  # what the loader noticed (for display)
 
     def __post_init__(self):
         object.__setattr__(self, "joints", tuple(self.joints))
@@ -133,7 +134,7 @@ class Description(Fixed):
         object.__setattr__(self, "g", _frozen_array(self.g, (3,)))
         object.__setattr__(self, "base", _frozen_array(self.base, (4, 4)))
         object.__setattr__(self, "parameters", dict(self.parameters))
-        object.__setattr__(self, "warnings", tuple(self.warnings))
+        object.__setattr__(self, "warnings", list(self.warnings))   # messages, not model data
 
     def replace(self, **changes):
         """A new robot with some fields changed (name, joints, links, g, base, source, kind,

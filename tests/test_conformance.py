@@ -4,7 +4,7 @@ reference.conformance.RTOL of each quantity's scale (docs/conformance.md)."""
 from __future__ import annotations
 
 import ast
-import copy
+import dataclasses
 import re
 from pathlib import Path
 
@@ -81,19 +81,11 @@ def test_no_robot_of_the_suite_is_left_out():
 
 
 # -- the comparison can fail, and says where ---------------------------------------------------
-def edited(robot):
-    """A deep copy of `robot` to edit: without the per-robot arrays lagdyn.fast caches at first
-    use (they hold the links and gravity as loaded)."""
-    out = copy.deepcopy(robot)
-    out.__dict__.pop("_fast_cache", None)
-    return out
-
-
 def _moved_com(robot, link: int, offset):
     """A copy of `robot` whose link `link` has its COM moved by `offset` (frame-i coordinates)."""
-    wrong = edited(robot)
-    wrong.links[link].com = wrong.links[link].com + np.asarray(offset, float)
-    return wrong
+    links = list(robot.links)
+    links[link] = dataclasses.replace(links[link], com=links[link].com + np.asarray(offset, float))
+    return robot.replace(links=links)
 
 
 @pytest.mark.parametrize("engine_name", reference.ENGINES)
@@ -118,8 +110,7 @@ def test_a_one_micrometre_com_error_is_caught(engine_name, load):
 def test_gravity_from_the_robot_is_what_the_engines_use(load):
     """Tilted gravity in lagdyn only: G must disagree; with the engines rebuilt, agree."""
     robot = load("panda")
-    tilted = edited(robot)
-    tilted.g = np.array([3.0, -1.0, -9.0])
+    tilted = robot.replace(g=np.array([3.0, -1.0, -9.0]))
     q = robot.sample(1, seed=5)[0]
     for name in reference.ENGINES:
         stale = {f.quantity: f for f in cf.compare(tilted, load("panda", name), q, 0 * q, 0 * q)}

@@ -325,6 +325,6 @@ def test_every_bundled_robot_is_physical():
     """Bundled robot files load without allow_nonphysical and without warnings."""
     for name in BUNDLED:
         r = robot(name)
-        assert r.warnings == [], (name, r.warnings)
+        assert not r.warnings, (name, r.warnings)
         data = yaml.safe_load(bundled()[name].read_text(encoding="utf-8"))
         assert not data.get("allow_nonphysical", False), name

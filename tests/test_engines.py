@@ -1,7 +1,6 @@
 """The engine contract (reference.engine) and the conventions each engine handles."""
 from __future__ import annotations
 
-import copy
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
@@ -151,8 +150,7 @@ def test_engine_error_is_one_line(tmp_path):
     assert "A + B >= C" in msg
     # the same robot in Pinocchio loads: a parser difference, recorded by the error, not hidden
     reference.engine("pinocchio", robot)
-    missing = copy.copy(robot)
-    missing.source = str(tmp_path / "gone.urdf")
+    missing = robot.replace(source=str(tmp_path / "gone.urdf"))
     for name in reference.ENGINES:
         with pytest.raises(reference.EngineError, match=f"^{name}: .*gone.urdf: "):
             reference.engine(name, missing)

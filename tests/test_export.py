@@ -137,8 +137,7 @@ def test_urdf_is_exact_and_mjcf_floors_point_masses(load):
 
 def test_base_and_gravity_are_exported(load):
     robot = load("pendulum")
-    moved = lagdyn.load("pendulum")
-    moved.base = tf.pose([0.1, 0.2, 0.3], [0.4, -0.5, 0.6])
+    moved = lagdyn.load("pendulum").replace(base=tf.pose([0.1, 0.2, 0.3], [0.4, -0.5, 0.6]))
     urdf, mjcf = ET.fromstring(to_urdf(moved)), ET.fromstring(to_mjcf(moved))
     assert urdf.find("joint[@name='base_joint']/parent").get("link") == "world"
     assert mjcf.find("option").get("gravity") == "0 -9.81 0"

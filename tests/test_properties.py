@@ -13,7 +13,6 @@ through a numerical derivative (4-point central stencil, O(h⁴)) to NUM_TOL.
 """
 from __future__ import annotations
 
-import copy
 
 import numpy as np
 import pytest
@@ -151,13 +150,9 @@ def prop_round_trip(robot, q, qd, qdd):
 
 # -- the base -------------------------------------------------------------------------------------------
 def moved(robot, R, p):
-    out = copy.deepcopy(robot)
-    out.__dict__.pop("_fast_cache", None)           # lagdyn.fast caches base and g at first use
     T = np.eye(4)
     T[:3, :3], T[:3, 3] = R, p
-    out.base = T @ robot.base
-    out.g = R @ robot.g
-    return out
+    return robot.replace(base=T @ robot.base, g=R @ robot.g)
 
 
 def prop_base_invariance(path):
@@ -198,8 +193,7 @@ def test_the_base_matters_without_rotating_gravity(load):
     robot = load("ur5")
     q = robot.sample(1, seed=1)[0]
     R = np.array([[1.0, 0, 0], [0, 0, -1], [0, 1, 0]])
-    wrong = moved(robot, R, np.zeros(3))
-    wrong.g = robot.g.copy()
+    wrong = moved(robot, R, np.zeros(3)).replace(g=robot.g.copy())
     assert np.abs(wrong.gravity(q) - robot.gravity(q)).max() > 1.0
 
 

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import copy
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, fields, replace
 from pathlib import Path
 from typing import Callable
 
@@ -81,7 +81,7 @@ def other_convention(robot: Robot, data) -> Robot | None:
     return robot_from_dict(d, robot.source)
 
 
-@dataclass
+@dataclass(eq=False)
 class CourseQJoint(Joint):
     """A joint whose L3 generator Q_j sits at frame j-1, as the course writes it for standard
     DH, wherever the joint really turns (for modified DH: after Rx(α_{j-1}) Tx(a_{j-1}))."""
@@ -93,7 +93,8 @@ class CourseQJoint(Joint):
 
 def course_q(robot: Robot) -> Robot:
     """The robot's A matrices with U_ij = ⁰A_{j-1} Q_j ^{j-1}A_i taken literally (L3)."""
-    return replace(robot, joints=[CourseQJoint(**vars(j)) for j in robot.joints])
+    return replace(robot, joints=[CourseQJoint(**{f.name: getattr(j, f.name) for f in fields(j)})
+                                  for j in robot.joints])
 
 
 def table_angles_as_radians(data) -> Robot | None:
