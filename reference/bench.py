@@ -1,17 +1,19 @@
-"""Per-sample cost of M, C and G by every route, measured side by side.
+"""Per-sample cost of M, C, G, τ, q̈ and the Christoffel C matrix by every route, side by side.
 
 Routes: `literal` (lagdyn.lagrange_euler, L1–L10 in Python), `fast` (lagdyn.fast, batched),
 `newton_euler` (lagdyn.newton_euler, batched: G = τ(q, 0, 0), C = τ(q, q̇, 0) without gravity,
 column j of M = τ(q, 0, e_j) without gravity), `pinocchio` (one Python call per sample and
-quantity: crba, rnea without gravity, computeGeneralizedGravity) and `mujoco` (one mj_forward per
-sample and quantity; mj_fullM for M, qfrc_bias for C (gravity off) and G (q̇ = 0)).
+quantity: crba, rnea without gravity, computeGeneralizedGravity, rnea, aba,
+computeCoriolisMatrix), `mujoco` (one mj_forward per sample and quantity; mj_fullM for M,
+qfrc_bias for C (gravity off) and G (q̇ = 0), mj_inverse, mj_forward), and the native routes
+`pinocchio_native` and `mujoco_native` (reference.native: the same algorithms from C++/C, one
+sample at a time; "C" there is nonLinearEffects / qfrc_bias, i.e. C + G, and M+C+G is M + that).
 
 Timings are interleaved over repeats (route order rotates each repeat) and the median is kept,
 so a busy machine slows every route alike.
 """
 from __future__ import annotations
 
-import dataclasses
 import math
 import time
 
@@ -21,13 +23,16 @@ import lagdyn
 from lagdyn import fast
 from lagdyn.robotfile import robot_from_dict
 
-ROUTES = ("literal", "fast", "newton_euler", "pinocchio", "mujoco")
-PARTS = ("MCG", "M", "C", "G")
+ROUTES = ("literal", "fast", "newton_euler", "pinocchio", "mujoco", "pinocchio_native", "mujoco_native")
+NATIVE = ("pinocchio_native", "mujoco_native")
+PARTS = ("MCG", "M", "C", "G", "tau", "qdd", "Cmat")
+SWEEP = (1, 10, 100, 1000, 10000)
 
 
-def _engine_calls(eng, q, qd):
+def _engine_calls(eng, q, qd, qdd, tau):
     """Callables per part that loop over the samples with the engine's own per-sample calls."""
     Q, V = eng.to_engine_q(q), eng.to_engine_v(qd)
+    A, T = eng.to_engine_v(qdd), eng.to_engine_v(tau)
     if eng.name == "pinocchio":
         import pinocchio as pin
         m, d, m0, d0 = eng.model, eng.data, eng.model_no_gravity, eng.data_no_gravity
@@ -50,7 +55,19 @@ def _engine_calls(eng, q, qd):
                 pin.crba(m, d, x)
                 pin.rnea(m0, d0, x, v, z)
                 pin.computeGeneralizedGravity(m, d, x)
-        return {"MCG": MCG, "M": M, "C": C, "G": G}
+
+        def tau():
+            for x, v, a in zip(Q, V, A):
+                pin.rnea(m, d, x, v, a)
+
+        def qdd():
+            for x, v, t in zip(Q, V, T):
+                pin.aba(m, d, x, v, t)
+
+        def Cmat():
+            for x, v in zip(Q, V):
+                pin.computeCoriolisMatrix(m, d, x, v)
+        return {"MCG": MCG, "M": M, "C": C, "G": G, "tau": tau, "qdd": qdd, "Cmat": Cmat}
 
     import mujoco
     m, d = eng.model, eng.data
@@ -87,10 +104,21 @@ def _engine_calls(eng, q, qd):
             forward(x, v, False)
             mujoco.mj_fullM(m, d, full)
             forward(x, zero, True)
-    return {"MCG": MCG, "M": M, "C": C, "G": G}
+
+    def tau():
+        for x, v, a in zip(Q, V, A):
+            d.qpos[:], d.qvel[:], d.qacc[:] = x, v, a
+            mujoco.mj_inverse(m, d)
+
+    def qdd():
+        for x, v, t in zip(Q, V, T):
+            d.qpos[:], d.qvel[:], d.qfrc_applied[:] = x, v, t
+            mujoco.mj_forward(m, d)
+        d.qfrc_applied[:] = 0
+    return {"MCG": MCG, "M": M, "C": C, "G": G, "tau": tau, "qdd": qdd}
 
 
-def _lagdyn_calls(robot, q, qd, literal_samples):
+def _lagdyn_calls(robot, q, qd, qdd, tau, literal_samples):
     ql, qdl = q[:literal_samples], qd[:literal_samples]
 
     def literal():
@@ -99,14 +127,13 @@ def _lagdyn_calls(robot, q, qd, literal_samples):
 
     calls = {
         "literal": ({"MCG": literal}, len(ql)),
-        "fast": ({"MCG": lambda: fast.mcg(robot, q, qd), "M": lambda: fast.mass_matrix(robot, q),
-                  "C": lambda: fast.coriolis(robot, q, qd), "G": lambda: fast.gravity(robot, q)}, len(q)),
+        "fast": (_fast_calls(robot, q, qd, qdd, tau), len(q)),
     }
     try:
         from lagdyn.newton_euler import newton_euler
     except ImportError:
         return calls
-    free = dataclasses.replace(robot, g=np.zeros(3))
+    free = robot.replace(g=np.zeros(3))
     zero = np.zeros_like(q)
 
     def ne_M():
@@ -129,16 +156,46 @@ def _lagdyn_calls(robot, q, qd, literal_samples):
     return calls
 
 
-def measure(robot, batch=10000, repeats=5, routes=ROUTES, literal_samples=20, seed=0):
-    """{route: {part: median µs per sample}} for one robot."""
-    from . import engine
+def _fast_calls(robot, q, qd, qdd, tau):
+    return {"MCG": lambda: fast.mcg(robot, q, qd), "M": lambda: fast.mass_matrix(robot, q),
+            "C": lambda: fast.coriolis(robot, q, qd), "G": lambda: fast.gravity(robot, q),
+            "tau": lambda: fast.inverse_dynamics(robot, q, qd, qdd),
+            "qdd": lambda: fast.forward_dynamics(robot, q, qd, tau),
+            "Cmat": lambda: fast.coriolis_matrix(robot, q, qd)}
+
+
+def states(robot, batch, seed=0):
+    """(q, q̇, q̈, τ): q within the limits, the rest standard normal."""
     rng = np.random.default_rng(seed)
     q = robot.sample(batch, seed)
-    qd = rng.normal(size=q.shape)
-    calls = {k: v for k, v in _lagdyn_calls(robot, q, qd, literal_samples).items() if k in routes}
+    return q, rng.normal(size=q.shape), rng.normal(size=q.shape), rng.normal(size=q.shape)
+
+
+def native(route, robot, q, qd, qdd, tau, repeats=5, check=0):
+    """({part: µs per sample}, values) of a native route; raises native.NativeUnavailable."""
+    from . import engine, native as nat
+    if route == "pinocchio_native":
+        t, values = nat.pinocchio(engine("pinocchio", robot), q, qd, qdd, tau, repeats, check)
+        names = nat.PINOCCHIO_ROUTES
+    else:
+        t, values = nat.mujoco(engine("mujoco", robot), q, qd, qdd, tau, repeats, check)
+        names = nat.MUJOCO_ROUTES
+    parts = {p: t[names[k]] for p, k in (("M", "M"), ("C", "C+G"), ("G", "G"), ("tau", "tau"),
+                                          ("qdd", "qdd"), ("Cmat", "Cmat")) if k in names}
+    parts["MCG"] = parts["M"] + parts["C"]
+    return parts, values
+
+
+def measure(robot, batch=10000, repeats=5, routes=ROUTES, literal_samples=20, seed=0, skipped=None):
+    """{route: {part: median µs per sample}} for one robot. A native route that cannot run here
+    is left out, its one-line reason put in `skipped` (a dict) when given."""
+    from . import engine
+    from .native import NativeUnavailable
+    q, qd, qdd, tau = states(robot, batch, seed)
+    calls = {k: v for k, v in _lagdyn_calls(robot, q, qd, qdd, tau, literal_samples).items() if k in routes}
     for name in ("pinocchio", "mujoco"):
         if name in routes:
-            calls[name] = (_engine_calls(engine(name, robot), q, qd), batch)
+            calls[name] = (_engine_calls(engine(name, robot), q, qd, qdd, tau), batch)
     for parts, _ in calls.values():            # warm up (numba compiles on the first call)
         for f in parts.values():
             f()
@@ -151,7 +208,67 @@ def measure(robot, batch=10000, repeats=5, routes=ROUTES, literal_samples=20, se
                 t = time.perf_counter()
                 f()
                 times[r][p].append((time.perf_counter() - t) / count * 1e6)
-    return {r: {p: float(np.median(v)) for p, v in ps.items()} for r, ps in times.items()}
+    out = {r: {p: float(np.median(v)) for p, v in ps.items()} for r, ps in times.items()}
+    for route in NATIVE:
+        if route in routes:
+            try:
+                out[route] = native(route, robot, q, qd, qdd, tau, repeats)[0]
+            except NativeUnavailable as e:
+                if skipped is not None:
+                    skipped[route] = str(e)
+    return out
+
+
+def latency(robot, calls=20000, repeats=7, seed=0):
+    """One call with one state, µs: lagdyn's API against Pinocchio from Python, interleaved."""
+    import timeit
+
+    import pinocchio as pin
+
+    from . import engine
+    eng = engine("pinocchio", robot)
+    q, qd, qdd, _ = states(robot, 1, seed)
+    x, v, a = q[0], qd[0], qdd[0]
+    X, V, A = eng.to_engine_q(q)[0], eng.to_engine_v(qd)[0], eng.to_engine_v(qdd)[0]
+    m, d = eng.model, eng.data
+    pairs = {"M": (lambda: robot.mass_matrix(x), lambda: pin.crba(m, d, X)),
+             "G": (lambda: robot.gravity(x), lambda: pin.computeGeneralizedGravity(m, d, X)),
+             "tau": (lambda: robot.inverse_dynamics(x, v, a), lambda: pin.rnea(m, d, X, V, A))}
+    out = {}
+    for part, (ours, theirs) in pairs.items():
+        ours(), theirs()
+        t_ours, t_theirs = [], []
+        for _ in range(repeats):
+            t_ours.append(timeit.timeit(ours, number=calls) / calls * 1e6)
+            t_theirs.append(timeit.timeit(theirs, number=calls) / calls * 1e6)
+        out[part] = {"lagdyn": float(np.median(t_ours)), "pinocchio": float(np.median(t_theirs))}
+    return out
+
+
+def sweep(robot, sizes=SWEEP, parts=("M", "tau"), repeats=5, seed=0, native_times=None):
+    """fast's µs per sample at each batch size, and the break-even batch against each peer: the
+    smallest size at which fast costs no more per sample than the peer (None: never)."""
+    cost: dict = {p: {} for p in parts}
+    for B in sizes:
+        q, qd, qdd, tau = states(robot, B, seed)
+        calls = _fast_calls(robot, q, qd, qdd, tau)
+        for p in parts:
+            calls[p]()
+            reps = max(1, 20000 // B)
+            ts = []
+            for _ in range(repeats):
+                t = time.perf_counter()
+                for _ in range(reps):
+                    calls[p]()
+                ts.append((time.perf_counter() - t) / (reps * B) * 1e6)
+            cost[p][B] = float(np.median(ts))
+    peers = {"pinocchio": measure(robot, 2000, repeats, ("pinocchio",), seed=seed)["pinocchio"]}
+    if native_times:
+        peers.update(native_times)
+    even = {peer: {p: next((B for B in sizes if cost[p][B] <= per[p]), None) for p in parts if p in per}
+            for peer, per in peers.items()}
+    return {"us_per_sample": {p: {str(B): c for B, c in by.items()} for p, by in cost.items()},
+            "break_even": even}
 
 
 def chain(n: int, seed: int = 0) -> lagdyn.Robot:

@@ -25,30 +25,76 @@
 namespace pin = pinocchio;
 using Vec = Eigen::VectorXd;
 
-static pin::JointModel joint_of(const std::string& kind, const Eigen::Vector3d& axis) {
-  if (kind == "JointModelRX") return pin::JointModelRX();
-  if (kind == "JointModelRY") return pin::JointModelRY();
-  if (kind == "JointModelRZ") return pin::JointModelRZ();
-  if (kind == "JointModelPX") return pin::JointModelPX();
-  if (kind == "JointModelPY") return pin::JointModelPY();
-  if (kind == "JointModelPZ") return pin::JointModelPZ();
-  if (kind == "JointModelRUBX") return pin::JointModelRUBX();
-  if (kind == "JointModelRUBY") return pin::JointModelRUBY();
-  if (kind == "JointModelRUBZ") return pin::JointModelRUBZ();
-  if (kind == "JointModelRevoluteUnaligned") return pin::JointModelRevoluteUnaligned(axis);
-  if (kind == "JointModelPrismaticUnaligned") return pin::JointModelPrismaticUnaligned(axis);
-  if (kind == "JointModelRevoluteUnboundedUnaligned")
-    return pin::JointModelRevoluteUnboundedUnaligned(axis);
+// The joint kinds a lagdyn robot becomes in Pinocchio, and no others: the algorithms are
+// instantiated for these alone (plus the mimic wrapper Pinocchio's Model requires), which keeps
+// the build short (the default collection has 25).
+template <typename _Scalar, int _Options>
+struct LagdynJoints {
+  typedef _Scalar Scalar;
+  enum { Options = _Options };
+  typedef pin::JointModelRevoluteTpl<Scalar, Options, 0> JointModelRX;
+  typedef pin::JointModelRevoluteTpl<Scalar, Options, 1> JointModelRY;
+  typedef pin::JointModelRevoluteTpl<Scalar, Options, 2> JointModelRZ;
+  typedef pin::JointModelPrismaticTpl<Scalar, Options, 0> JointModelPX;
+  typedef pin::JointModelPrismaticTpl<Scalar, Options, 1> JointModelPY;
+  typedef pin::JointModelPrismaticTpl<Scalar, Options, 2> JointModelPZ;
+  typedef pin::JointModelRevoluteUnalignedTpl<Scalar, Options> JointModelRevoluteUnaligned;
+  typedef pin::JointModelPrismaticUnalignedTpl<Scalar, Options> JointModelPrismaticUnaligned;
+  typedef pin::JointModelRevoluteUnboundedTpl<Scalar, Options, 0> JointModelRUBX;
+  typedef pin::JointModelRevoluteUnboundedTpl<Scalar, Options, 1> JointModelRUBY;
+  typedef pin::JointModelRevoluteUnboundedTpl<Scalar, Options, 2> JointModelRUBZ;
+  typedef pin::JointModelRevoluteUnboundedUnalignedTpl<Scalar, Options> JointModelRUBU;
+  typedef pin::JointDataRevoluteTpl<Scalar, Options, 0> JointDataRX;
+  typedef pin::JointDataRevoluteTpl<Scalar, Options, 1> JointDataRY;
+  typedef pin::JointDataRevoluteTpl<Scalar, Options, 2> JointDataRZ;
+  typedef pin::JointDataPrismaticTpl<Scalar, Options, 0> JointDataPX;
+  typedef pin::JointDataPrismaticTpl<Scalar, Options, 1> JointDataPY;
+  typedef pin::JointDataPrismaticTpl<Scalar, Options, 2> JointDataPZ;
+  typedef pin::JointDataRevoluteUnalignedTpl<Scalar, Options> JointDataRevoluteUnaligned;
+  typedef pin::JointDataPrismaticUnalignedTpl<Scalar, Options> JointDataPrismaticUnaligned;
+  typedef pin::JointDataRevoluteUnboundedTpl<Scalar, Options, 0> JointDataRUBX;
+  typedef pin::JointDataRevoluteUnboundedTpl<Scalar, Options, 1> JointDataRUBY;
+  typedef pin::JointDataRevoluteUnboundedTpl<Scalar, Options, 2> JointDataRUBZ;
+  typedef pin::JointDataRevoluteUnboundedUnalignedTpl<Scalar, Options> JointDataRUBU;
+  typedef boost::variant<JointModelRX, JointModelRY, JointModelRZ, JointModelPX, JointModelPY,
+                         JointModelPZ, JointModelRevoluteUnaligned, JointModelPrismaticUnaligned,
+                         JointModelRUBX, JointModelRUBY, JointModelRUBZ, JointModelRUBU,
+                         boost::recursive_wrapper<pin::JointModelMimicTpl<Scalar, Options, LagdynJoints>>>
+      JointModelVariant;
+  typedef boost::variant<JointDataRX, JointDataRY, JointDataRZ, JointDataPX, JointDataPY,
+                         JointDataPZ, JointDataRevoluteUnaligned, JointDataPrismaticUnaligned,
+                         JointDataRUBX, JointDataRUBY, JointDataRUBZ, JointDataRUBU,
+                         boost::recursive_wrapper<pin::JointDataMimicTpl<Scalar, Options, LagdynJoints>>>
+      JointDataVariant;
+};
+typedef pin::ModelTpl<double, 0, LagdynJoints> Model;
+typedef pin::DataTpl<double, 0, LagdynJoints> Data;
+typedef pin::JointModelTpl<double, 0, LagdynJoints> JointModel;
+
+static JointModel joint_of(const std::string& kind, const Eigen::Vector3d& axis) {
+  typedef LagdynJoints<double, 0> J;
+  if (kind == "JointModelRX") return J::JointModelRX();
+  if (kind == "JointModelRY") return J::JointModelRY();
+  if (kind == "JointModelRZ") return J::JointModelRZ();
+  if (kind == "JointModelPX") return J::JointModelPX();
+  if (kind == "JointModelPY") return J::JointModelPY();
+  if (kind == "JointModelPZ") return J::JointModelPZ();
+  if (kind == "JointModelRUBX") return J::JointModelRUBX();
+  if (kind == "JointModelRUBY") return J::JointModelRUBY();
+  if (kind == "JointModelRUBZ") return J::JointModelRUBZ();
+  if (kind == "JointModelRevoluteUnaligned") return J::JointModelRevoluteUnaligned(axis);
+  if (kind == "JointModelPrismaticUnaligned") return J::JointModelPrismaticUnaligned(axis);
+  if (kind == "JointModelRevoluteUnboundedUnaligned") return J::JointModelRUBU(axis);
   throw std::runtime_error("unsupported joint kind " + kind);
 }
 
-static pin::Model read_model(const char* path) {
+static Model read_model(const char* path) {
   std::ifstream in(path);
   std::string magic;
   int version, njoints;
   in >> magic >> version >> njoints;
   if (magic != "lagdyn-native-model" || version != 1) throw std::runtime_error("bad model file");
-  pin::Model model;
+  Model model;
   double gx, gy, gz;
   in >> gx >> gy >> gz;
   model.gravity.linear() << gx, gy, gz;
@@ -76,8 +122,8 @@ int main(int argc, char** argv) {
     std::cerr << "usage: pinocchio_bench MODEL STATES BATCH REPEATS VALUES_OUT CHECK_SAMPLES\n";
     return 2;
   }
-  pin::Model model = read_model(argv[1]);
-  pin::Data data(model);
+  Model model = read_model(argv[1]);
+  Data data(model);
   const int B = std::stoi(argv[3]), R = std::stoi(argv[4]), K = std::stoi(argv[6]);
   const int nq = model.nq, nv = model.nv, rec = nq + 3 * nv;
   std::vector<double> raw(static_cast<size_t>(B) * rec);
