@@ -21,6 +21,7 @@ from typing import Callable
 
 import numpy as np
 
+from . import states
 from .model import Robot
 
 INTEGRATORS = ("euler", "semi_implicit", "rk4")
@@ -108,6 +109,8 @@ def simulate(robot: Robot, q0, qd0, tau, dt: float, t_final: float,
              integrator: str = "euler") -> Simulation:
     """Integrate the dynamics from (q0, q̇0) over [0, t_final] with steps of dt (see module docstring)."""
     n = robot.dof
+    for name, v in (("q0", q0), ("qd0", qd0)):          # real numbers only (lagdyn.states)
+        states.as_array(v, n, name, robot.name)
     q, qd = np.asarray(q0, float), np.asarray(qd0, float)
     for name, v in (("q0", q), ("qd0", qd)):
         if v.shape != (n,) or not np.all(np.isfinite(v)):

@@ -56,7 +56,7 @@ def as_array(x, n: int, what: str, where: str) -> np.ndarray:
     if a.ndim not in (1, 2) or a.shape[-1] != n:
         _refuse(where, what, n, f"shape {a.shape}")
     if not (a.flags.c_contiguous and a.flags.writeable):
-        a = np.array(a, dtype=np.float64)               # one kernel signature: C order, writable
+        a = np.array(a, dtype=np.float64, order="C")    # one kernel signature: C order, writable
     return a
 
 
