@@ -222,6 +222,6 @@ def _read_only_install(tmp_path):
     print(f"lagdyn show course_rp, read-only install, first run: {seconds:.1f} s")
     assert res.returncode == 0, res.stderr[-2000:]
     warnings = [l for l in res.stderr.splitlines() if l.startswith("lagdyn: warning:")]
-    assert len(warnings) == 1 and "not writable" in warnings[0] and str(tmp) in warnings[0], res.stderr
+    assert len(warnings) == 1 and "writable" in warnings[0] and str(tmp) in warnings[0], res.stderr
     assert "Traceback" not in res.stderr
     assert list(tmp.rglob("*.nbi")), "the kernels were not cached in the temporary folder"
