@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import kernels as K
+from . import jit, kernels as K
 from . import transforms as tf
 
 CACHE_KEY = "_compiled"
@@ -100,5 +100,6 @@ def of(robot) -> Compiled:
     """The robot compiled, on first use, and kept on it (it is fixed once built)."""
     c = robot.__dict__.get(CACHE_KEY)
     if c is None:
+        jit.announce()
         c = robot.__dict__[CACHE_KEY] = Compiled(robot)
     return c

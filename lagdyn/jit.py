@@ -3,9 +3,9 @@
 Kernels compile on first use (importing lagdyn compiles nothing, so `lagdyn --help` is instant).
 numba caches them next to the package (`__pycache__`) or under the user's cache folder; where
 neither can be written (a read-only install with an unwritable HOME) they are cached in a
-private temporary folder instead, and the first compilation says so in one line. The first
-compilation in a process also says, once, that it is compiling; `compile_times()` reports the
-seconds spent per kernel (own time, callees excluded).
+private temporary folder instead (/tmp/lagdyn-numba-<uid>), and the first robot used in a
+process says so in one warning line. The first compilation in a process says, once, that it is
+compiling; `compile_times()` reports the seconds spent per kernel (own time, callees excluded).
 """
 from __future__ import annotations
 
@@ -62,6 +62,12 @@ def _choose_cache() -> None:
                   f"writable; compiled kernels are cached in {folder} (set NUMBA_CACHE_DIR to choose)")
 
 
+def announce() -> None:
+    """Print the cache warning, if any, once per process (called when a robot is first compiled)."""
+    while _notes:
+        print(_notes.pop(0), file=sys.stderr)
+
+
 class _Listener(event.Listener):
     """Says once that lagdyn compiles, and times each kernel's compilation."""
 
@@ -71,8 +77,7 @@ class _Listener(event.Listener):
             global _said
             if not _said:
                 _said = True
-                for note in _notes:
-                    print(note, file=sys.stderr)
+                announce()
                 print("lagdyn: compiling the numeric kernels (first run only; cached afterwards)…",
                       file=sys.stderr, flush=True)
             _stack.append([d.py_func.__name__, time.perf_counter(), 0.0])

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import copy
 import dataclasses
+import hashlib
 import os
 import pickle
 import shutil
@@ -166,14 +167,15 @@ def test_the_batch_api_refuses_a_nan_anywhere_in_the_batch(load):
 
 
 # -- compilation: --help compiles nothing; a read-only install with an unwritable HOME works ------
-def _run(cmd, env, timeout=300):
+def _run(cmd, env, timeout=300, cwd=None):
     t = time.perf_counter()
-    res = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=timeout)
+    res = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=timeout, cwd=cwd)
     return res, time.perf_counter() - t
 
 
 def _read_only_site(tmp_path) -> Path:
     site = tmp_path / "site"
+    tmp_path.chmod(0o755)
     ignore = shutil.ignore_patterns("__pycache__", "*.pyc")
     shutil.copytree(ROOT / "lagdyn", site / "lagdyn", ignore=ignore)
     shutil.copytree(ROOT / "robots", site / "lagdyn" / "robots", ignore=ignore)
@@ -188,28 +190,35 @@ def _read_only_site(tmp_path) -> Path:
 @pytest.mark.skipif(os.geteuid() != 0 or shutil.which("setpriv") is None,
                     reason="runs the CLI as the user nobody, which needs root and setpriv")
 def test_a_read_only_install_with_an_unwritable_home_works():
-    tmp_path = Path(tempfile.mkdtemp(prefix="lagdyn-ro-", dir="/tmp"))   # reachable by nobody
-    try:
-        _read_only_install(tmp_path)
-    finally:
-        for path in [tmp_path, *tmp_path.rglob("*")]:
-            if path.is_dir() and not path.is_symlink():
-                path.chmod(0o755)
-        shutil.rmtree(tmp_path, ignore_errors=True)
-
-
-def _read_only_install(tmp_path):
-    tmp_path.chmod(0o755)
-    site = _read_only_site(tmp_path)
-    home = tmp_path / "home"                    # exists, not writable by nobody
-    home.mkdir(mode=0o555)
-    work = tmp_path / "work"                    # what nobody may write: the reports and /tmp
-    tmp = work / "tmp"
-    tmp.mkdir(parents=True)
+    """As nobody, HOME and the package folder unwritable: kernels cached in /tmp/lagdyn-numba-<uid>
+    with one warning line. The copy of the package sits at a path named by a hash of its sources,
+    so that later runs find the kernels compiled by the first (about 15 s of CPU)."""
+    digest = hashlib.sha256(b"".join(p.read_bytes() for p in sorted((ROOT / "lagdyn").rglob("*.py")))
+                            + b"".join(p.read_bytes() for p in sorted((ROOT / "reference").rglob("*.py"))))
+    tmp_path = Path("/tmp") / f"lagdyn-readonly-{digest.hexdigest()[:12]}"      # reachable by nobody
+    if not (tmp_path / "site").exists():
+        staging = Path(tempfile.mkdtemp(prefix="lagdyn-readonly-", dir="/tmp"))
+        _read_only_site(staging)
+        staging.chmod(0o755)
+        try:
+            staging.rename(tmp_path)
+        except OSError:                         # another session made it first
+            pass
+    home = Path(tempfile.mkdtemp(prefix="lagdyn-home-", dir="/tmp"))
+    home.chmod(0o555)                           # exists, not writable by nobody
+    work = Path(tempfile.mkdtemp(prefix="lagdyn-work-", dir="/tmp"))
     work.chmod(0o777)
-    tmp.chmod(0o777)
-    env = {k: v for k, v in os.environ.items() if not k.startswith(("NUMBA_", "XDG_", "PYTHON", "LAGDYN_"))}
-    env.update(PYTHONPATH=str(site), HOME=str(home), TMPDIR=str(tmp), MPLCONFIGDIR=str(tmp / "mpl"),
+    try:
+        _read_only_install(tmp_path / "site", home, work)
+    finally:
+        shutil.rmtree(home, ignore_errors=True)
+        shutil.rmtree(work, ignore_errors=True)
+
+
+def _read_only_install(site, home, work):
+    env = {k: v for k, v in os.environ.items()
+           if not k.startswith(("NUMBA_", "XDG_", "PYTHON", "LAGDYN_", "TMP"))}
+    env.update(PYTHONPATH=str(site), HOME=str(home), MPLCONFIGDIR=str(work / "mpl"),
                PYTHONDONTWRITEBYTECODE="1")
     nobody = ["setpriv", "--reuid=nobody", "--regid=nogroup", "--clear-groups"]
     cli = [*nobody, sys.executable, "-c", "import sys; from reference.cli import main; main()"]
@@ -217,11 +226,18 @@ def _read_only_install(tmp_path):
         res, _ = _run([*cli, *args], env)
         assert res.returncode == 0, res.stderr
         assert "compiling" not in res.stderr and "warning" not in res.stderr, res.stderr
-    assert not any(tmp.iterdir()) or not any(tmp.rglob("*.nbi")), "--help compiled something"
-    res, seconds = _run([*cli, "show", "course_rp"], env)
-    print(f"lagdyn show course_rp, read-only install, first run: {seconds:.1f} s")
+    res, seconds = _run([*cli, "show", "course_rp"], env, cwd=work)
+    print(f"lagdyn show course_rp, read-only install: {seconds:.1f} s")
     assert res.returncode == 0, res.stderr[-2000:]
     warnings = [l for l in res.stderr.splitlines() if l.startswith("lagdyn: warning:")]
-    assert len(warnings) == 1 and "writable" in warnings[0] and str(tmp) in warnings[0], res.stderr
+    assert len(warnings) == 1 and "writable" in warnings[0], res.stderr
     assert "Traceback" not in res.stderr
-    assert list(tmp.rglob("*.nbi")), "the kernels were not cached in the temporary folder"
+    cache = Path(warnings[0].split(" cached in ")[1].split(" (")[0])
+    assert cache.parent == Path("/tmp") and list(cache.rglob("*.nbi")), "kernels not cached in /tmp"
+    res, seconds = _run([*cli, "report", "course_rp", "--samples", "50", "--out", str(work / "reports")],
+                        env, cwd=work)
+    print(f"lagdyn report course_rp, read-only install: {seconds:.1f} s")
+    # exit 1 is a finding the report states (e.g. an engine that cannot start as this user: MuJoCo's
+    # glfw import spawns the interpreter, which nobody may not run where it lives under /root)
+    assert res.returncode in (0, 1) and "Traceback" not in res.stderr, res.stderr[-2000:]
+    assert (work / "reports" / "course_rp" / "report.json").exists()
