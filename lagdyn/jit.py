@@ -97,10 +97,18 @@ def compile_times() -> dict[str, float]:
     return dict(_times)
 
 
+def _choose_optimisation() -> None:
+    """LLVM at -O1 unless NUMBA_OPT says otherwise: on these kernels it compiled in about 3/4 of
+    the time of numba's default -O3 and ran no slower (measured by `lagdyn bench`; README)."""
+    if "NUMBA_OPT" not in os.environ:
+        numba.config.OPT = type(numba.config.OPT)(1)
+
+
 def kernel(f):
     """numba.njit(cache=True) without fastmath: results must equal the literal path's."""
     return numba.njit(cache=True, fastmath=False, error_model="numpy")(f)
 
 
 _choose_cache()
+_choose_optimisation()
 event.register("numba:compile", _Listener())
