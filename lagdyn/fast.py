@@ -28,23 +28,41 @@ from . import arrays, kernels as K, states
 _F64 = np.dtype(np.float64)
 
 
+def _ready(x, n) -> bool:
+    """x needs no conversion: a C-contiguous, writable float64 array of shape (n,) or (B, n)."""
+    if type(x) is not np.ndarray or x.dtype is not _F64 or x.ndim > 2 or x.shape[-1] != n:
+        return False
+    f = x.flags                                    # one flags object, not one per test
+    return f.c_contiguous and f.writeable
+
+
 def _one(robot, x, what):
     """(compiled robot, x as (B, n), single) for one state argument: the per-call fast path."""
     c = robot.__dict__.get(arrays.CACHE_KEY) or arrays.of(robot)
     n = c.n
-    if not (type(x) is np.ndarray and x.dtype is _F64 and x.flags.c_contiguous and x.flags.writeable
-            and x.shape[-1] == n and x.ndim <= 2):
+    if not _ready(x, n):
         x = states.as_array(x, n, what, robot.name)
     if x.ndim == 1:
         return c, x.reshape(1, n), True
     return c, x, False
 
 
-def _many(robot, **named):
+def _many(robot, names, values):
     """(compiled robot, [arrays as (B, n)], single) for several state arguments, broadcast."""
     c = robot.__dict__.get(arrays.CACHE_KEY) or arrays.of(robot)
     n = c.n
-    xs = [states.as_array(v, n, k, robot.name) for k, v in named.items()]
+    x0 = values[0]
+    ready = True
+    for x in values:
+        if not (_ready(x, n) and x.shape == x0.shape):
+            ready = False
+            break
+    if ready:                                          # the common case: nothing to convert
+        if x0.ndim == 1:
+            return c, [x.reshape(1, n) for x in values], True
+        return c, values, False
+    else:
+        xs = [states.as_array(v, n, k, robot.name) for k, v in zip(names, values)]
     single = all(x.ndim == 1 for x in xs)
     xs = [x.reshape(-1, n) for x in xs]
     B = xs[0].shape[0]
@@ -54,7 +72,7 @@ def _many(robot, **named):
             xs = [np.ascontiguousarray(np.broadcast_to(x, (B, n))) for x in xs]
         except ValueError:
             raise ValueError(f"{robot.name}: batches of different sizes "
-                             + ", ".join(f"{k} {np.shape(v)}" for k, v in named.items())) from None
+                             + ", ".join(f"{k} {np.shape(v)}" for k, v in zip(names, values))) from None
     return c, xs, single
 
 
@@ -67,16 +85,16 @@ _NO_MAT = np.empty((0, 0, 0))
 _NO_VEC = np.empty((0, 0, 0))
 
 
-def _run(robot, flags, c, x, xd, xdd, mat, vec, **named):
+def _run(robot, flags, c, x, xd, xdd, mat, vec, names):
     if not K.evaluate(flags, x, xd, xdd, c.pack, mat, vec):
-        raise _bad(robot, **named)
+        raise _bad(robot, **dict(zip(names, (x, xd, xdd))))
 
 
 def link_poses(robot, q):
     """⁰A_i for every link: (n, 4, 4) or (B, n, 4, 4)."""
     c, q2, single = _one(robot, q, "q")
     A = np.empty((q2.shape[0], c.n, 16))
-    _run(robot, K.POSES, c, q2, q2, q2, A, _NO_VEC, q=q2)
+    _run(robot, K.POSES, c, q2, q2, q2, A, _NO_VEC, _Q)
     A = A.reshape(-1, c.n, 4, 4)
     return A[0] if single else A
 
@@ -85,7 +103,7 @@ def mass_matrix(robot, q):
     """M(q): m_ij = Σ_k Tr(U_kj J_k U_kiᵀ) = Tr(Q̄_j J̃_i Q̄_iᵀ)."""
     c, q2, single = _one(robot, q, "q")
     M = np.empty((q2.shape[0], c.n, c.n))
-    _run(robot, K.MASS, c, q2, q2, q2, M, _NO_VEC, q=q2)
+    _run(robot, K.MASS, c, q2, q2, q2, M, _NO_VEC, _Q)
     return M[0] if single else M
 
 
@@ -93,46 +111,52 @@ def gravity(robot, q):
     """G(q): G_i = Σ_j −m_j g U_ji ʲr_j = −g · Q̄_i J̃_i e₄."""
     c, q2, single = _one(robot, q, "q")
     G = np.empty((1, q2.shape[0], c.n))
-    _run(robot, K.GRAVITY, c, q2, q2, q2, _NO_MAT, G, q=q2)
+    _run(robot, K.GRAVITY, c, q2, q2, q2, _NO_MAT, G, _Q)
     return G[0, 0] if single else G[0]
 
 
-def _vector(robot, flags, **named):
-    c, xs, single = _many(robot, **named)
+_Q, _QQD, _QQDQDD, _QQDTAU = ("q",), ("q", "qd"), ("q", "qd", "qdd"), ("q", "qd", "tau")
+
+
+def _vector(robot, flags, names, values):
+    c, xs, single = _many(robot, names, values)
     q2, qd2 = xs[0], xs[1]
     third = xs[2] if len(xs) > 2 else qd2
     out = np.empty((1,) + q2.shape)
-    _run(robot, flags, c, q2, qd2, third, _NO_MAT, out, **dict(zip(named, xs)))
+    _run(robot, flags, c, q2, qd2, third, _NO_MAT, out, names)
     return out[0, 0] if single else out[0]
+
+
+_TAU = K.FORCES | K.WITH_ACCELERATION | K.WITH_GRAVITY
 
 
 def coriolis(robot, q, qd):
     """C(q, q̇) = Σ_k Σ_m h_ikm q̇_k q̇_m."""
-    return _vector(robot, K.FORCES, q=q, qd=qd)
+    return _vector(robot, K.FORCES, _QQD, (q, qd))
 
 
 def inverse_dynamics(robot, q, qd, qdd):
     """τ = M(q) q̈ + C(q, q̇) + G(q), in one pass."""
-    return _vector(robot, K.FORCES | K.WITH_ACCELERATION | K.WITH_GRAVITY, q=q, qd=qd, qdd=qdd)
+    return _vector(robot, _TAU, _QQDQDD, (q, qd, qdd))
 
 
 def forward_dynamics(robot, q, qd, tau):
-    """q̈ = M(q)⁻¹ (τ − C(q, q̇) − G(q)) (a Cholesky solve per sample; NaN where M is singular)."""
-    return _vector(robot, K.FORWARD, q=q, qd=qd, tau=tau)
+    """q̈ = M(q)⁻¹ (τ − C(q, q̇) − G(q)) (Cholesky per sample; pivoting where M is not positive definite)."""
+    return _vector(robot, K.FORWARD, _QQDTAU, (q, qd, tau))
 
 
 def mcg(robot, q, qd):
     """(M, C, G) from one kinematics pass."""
-    c, (q2, qd2), single = _many(robot, q=q, qd=qd)
+    c, (q2, qd2), single = _many(robot, _QQD, (q, qd))
     M = np.empty((q2.shape[0], c.n, c.n))
     v = np.empty((2,) + q2.shape)
-    _run(robot, K.MASS | K.FORCES | K.GRAVITY, c, q2, qd2, qd2, M, v, q=q2, qd=qd2)
+    _run(robot, K.MASS | K.FORCES | K.GRAVITY, c, q2, qd2, qd2, M, v, _QQD)
     return (M[0], v[0, 0], v[1, 0]) if single else (M, v[0], v[1])
 
 
 def coriolis_matrix(robot, q, qd):
     """C_ik = Σ_m h_ikm q̇_m (Christoffel form): C(q, q̇) q̇ = coriolis(q, q̇), Ṁ − 2C skew."""
-    c, (q2, qd2), single = _many(robot, q=q, qd=qd)
+    c, (q2, qd2), single = _many(robot, _QQD, (q, qd))
     C = np.empty((q2.shape[0], c.n, c.n))
-    _run(robot, K.CORIOLIS_MATRIX, c, q2, qd2, qd2, C, _NO_VEC, q=q2, qd=qd2)
+    _run(robot, K.CORIOLIS_MATRIX, c, q2, qd2, qd2, C, _NO_VEC, _QQD)
     return C[0] if single else C

@@ -110,7 +110,11 @@ def simulate(robot: Robot, q0, qd0, tau, dt: float, t_final: float,
     """Integrate the dynamics from (q0, q̇0) over [0, t_final] with steps of dt (see module docstring)."""
     n = robot.dof
     for name, v in (("q0", q0), ("qd0", qd0)):          # real numbers only (lagdyn.states)
-        states.as_array(v, n, name, robot.name)
+        try:
+            states.as_array(v, n, name, robot.name)
+        except ValueError as e:
+            raise SimulationError(name, f"expected {n} finite values ({states.ACCEPTED}), "
+                                        f"got {str(e).split('; got ')[-1]}") from None
     q, qd = np.asarray(q0, float), np.asarray(qd0, float)
     for name, v in (("q0", q), ("qd0", qd)):
         if v.shape != (n,) or not np.all(np.isfinite(v)):

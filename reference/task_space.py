@@ -19,7 +19,8 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from lagdyn.task_space import resolve_frame, resolve_rows
+from lagdyn.newton_euler import frames
+from lagdyn.task_space import jacobian, resolve_frame, resolve_rows
 
 LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
@@ -77,8 +78,6 @@ def task_space(eng, q, qd, frame=None, rows=None) -> PinocchioTaskSpace:
 
 def jacobians(robot, eng, q, frame=None):
     """(lagdyn's J, Pinocchio's J), each (B, 6, n), of link `frame` (default the last) at q (B, n)."""
-    from lagdyn.task_space import jacobian
-    from lagdyn.newton_euler import frames
     q = np.atleast_2d(np.asarray(q, float))
     k = resolve_frame(robot, frame)
     mine = jacobian(robot, frames(robot, q), k)
