@@ -36,12 +36,13 @@ FR = 0                     # F_i: R (9, row-major), p (3)
 W_, V_ = 12, 15            # Q̄_i = (W, V) in frame 0
 SL, HL = 18, 24            # J̄_i: Σ̄ (6), h̄ (3)
 S_, H_ = 27, 33            # J̃_i: Σ̃ (6), h̃ (3)
-COS, SIN = 36, 37
+COS, SIN = 36, 37          # cos q, sin q (revolute) or 1, 0 (prismatic)
 OW, OV, ODW, ODV = 38, 41, 44, 47          # Ω_i, Ω̇_i
 QDW, QDV = 50, 53          # Q̄̇_i = [Ω_{p(i)}, Q̄_i]
 FF, FV = 56, 65            # F̃_i = Σ_subtree (Ω̇ + Ω²) J̄: 3x3 (9), 3 (top block)
 KK, KV = 68, 77            # K̃_i = Σ_subtree Ω J̄: 3x3 (9), 3
-SLOTS = 80
+DQ = 80                    # q (prismatic) or 0 (revolute)
+SLOTS = 81
 
 # -- what `evaluate` computes (named flags, combined with |) --------------------------------
 POSES = 1                  # ⁰A_i into mat (B, n, 16)
@@ -69,65 +70,78 @@ def kinematics(q, c0, bc, pack, w, inertia):
         r = HEAD + i * RECORD
         p = int(pack[r + PARENT])
         rev = pack[r + REVOLUTE] > 0.5
+        rv = 1.0 if rev else 0.0
+        pv = 1.0 - rv
         if rev:
             for b in range(bc):
                 w[i, COS, b] = np.cos(q[c0 + b, i])
                 w[i, SIN, b] = np.sin(q[c0 + b, i])
+                w[i, DQ, b] = 0.0
         else:
             for b in range(bc):
-                w[i, COS, b] = q[c0 + b, i]
+                w[i, COS, b] = 1.0
+                w[i, SIN, b] = 0.0
+                w[i, DQ, b] = q[c0 + b, i]
         c00, c01, c02, c03 = pack[r + C_], pack[r + C_ + 1], pack[r + C_ + 2], pack[r + C_ + 3]
         c10, c11, c12, c13 = pack[r + C_ + 4], pack[r + C_ + 5], pack[r + C_ + 6], pack[r + C_ + 7]
         c20, c21, c22, c23 = pack[r + C_ + 8], pack[r + C_ + 9], pack[r + C_ + 10], pack[r + C_ + 11]
-        for a in range(3):
-            row = FR + 3 * a
-            ca0, ca1 = pack[r + C_ + 4 * a], pack[r + C_ + 4 * a + 1]
-            ca2, ca3 = pack[r + C_ + 4 * a + 2], pack[r + C_ + 4 * a + 3]
-            if p < 0:                            # P = C_i (frame 0 already folded in)
-                for b in range(bc):
-                    w[i, row, b] = ca0
-                    w[i, row + 1, b] = ca1
-                    w[i, row + 2, b] = ca2
-                    w[i, FR + 9 + a, b] = ca3
-            else:                                # P = F_p · C_i, row a
-                for b in range(bc):
-                    x, y, z = w[p, row, b], w[p, row + 1, b], w[p, row + 2, b]
-                    w[i, row, b] = x * c00 + y * c10 + z * c20
-                    w[i, row + 1, b] = x * c01 + y * c11 + z * c21
-                    w[i, row + 2, b] = x * c02 + y * c12 + z * c22
-                    w[i, FR + 9 + a, b] = x * c03 + y * c13 + z * c23 + w[p, FR + 9 + a, b]
-        for a in range(3):
-            row = FR + 3 * a
-            if rev:                              # · Rz(q): columns 0 and 1 turn
-                for b in range(bc):
-                    x, y, cq, sq = w[i, row, b], w[i, row + 1, b], w[i, COS, b], w[i, SIN, b]
-                    w[i, row, b] = cq * x + sq * y
-                    w[i, row + 1, b] = cq * y - sq * x
-            else:                                # · Tz(q): the origin moves along z
-                for b in range(bc):
-                    w[i, FR + 9 + a, b] += w[i, COS, b] * w[i, row + 2, b]
-        _generator(i, p, r, bc, pack, w)
+        if p < 0:                                # P = C_i (frame 0 already folded in)
+            for b in range(bc):
+                p00, p01, p02, t0 = c00, c01, c02, c03
+                p10, p11, p12, t1 = c10, c11, c12, c13
+                p20, p21, p22, t2 = c20, c21, c22, c23
+                cq, sq, dq = w[i, COS, b], w[i, SIN, b], w[i, DQ, b]
+                # · exp(q e_z): Rz(q) turns columns 0 and 1 (cq, sq = cos, sin), Tz(q) moves the
+                # origin along column 2 (dq = q); the other is the identity (cq, sq, dq = 1, 0, 0)
+                w[i, FR, b], w[i, FR + 1, b], w[i, FR + 2, b] = cq * p00 + sq * p01, cq * p01 - sq * p00, p02
+                w[i, FR + 3, b], w[i, FR + 4, b], w[i, FR + 5, b] = cq * p10 + sq * p11, cq * p11 - sq * p10, p12
+                w[i, FR + 6, b], w[i, FR + 7, b], w[i, FR + 8, b] = cq * p20 + sq * p21, cq * p21 - sq * p20, p22
+                t0, t1, t2 = t0 + dq * p02, t1 + dq * p12, t2 + dq * p22
+                w[i, FR + 9, b], w[i, FR + 10, b], w[i, FR + 11, b] = t0, t1, t2
+                # Q̄_i along F_i's z axis: (z, o × z) revolute, (0, z) prismatic
+                w[i, W_, b], w[i, W_ + 1, b], w[i, W_ + 2, b] = rv * p02, rv * p12, rv * p22
+                w[i, V_, b] = rv * (t1 * p22 - t2 * p12) + pv * p02
+                w[i, V_ + 1, b] = rv * (t2 * p02 - t0 * p22) + pv * p12
+                w[i, V_ + 2, b] = rv * (t0 * p12 - t1 * p02) + pv * p22
+        else:                                    # P = F_p · C_i
+            for b in range(bc):
+                f00, f01, f02 = w[p, FR, b], w[p, FR + 1, b], w[p, FR + 2, b]
+                f10, f11, f12 = w[p, FR + 3, b], w[p, FR + 4, b], w[p, FR + 5, b]
+                f20, f21, f22 = w[p, FR + 6, b], w[p, FR + 7, b], w[p, FR + 8, b]
+                p00 = f00 * c00 + f01 * c10 + f02 * c20
+                p01 = f00 * c01 + f01 * c11 + f02 * c21
+                p02 = f00 * c02 + f01 * c12 + f02 * c22
+                t0 = f00 * c03 + f01 * c13 + f02 * c23 + w[p, FR + 9, b]
+                p10 = f10 * c00 + f11 * c10 + f12 * c20
+                p11 = f10 * c01 + f11 * c11 + f12 * c21
+                p12 = f10 * c02 + f11 * c12 + f12 * c22
+                t1 = f10 * c03 + f11 * c13 + f12 * c23 + w[p, FR + 10, b]
+                p20 = f20 * c00 + f21 * c10 + f22 * c20
+                p21 = f20 * c01 + f21 * c11 + f22 * c21
+                p22 = f20 * c02 + f21 * c12 + f22 * c22
+                t2 = f20 * c03 + f21 * c13 + f22 * c23 + w[p, FR + 11, b]
+                cq, sq, dq = w[i, COS, b], w[i, SIN, b], w[i, DQ, b]
+                # · exp(q e_z): Rz(q) turns columns 0 and 1 (cq, sq = cos, sin), Tz(q) moves the
+                # origin along column 2 (dq = q); the other is the identity (cq, sq, dq = 1, 0, 0)
+                w[i, FR, b], w[i, FR + 1, b], w[i, FR + 2, b] = cq * p00 + sq * p01, cq * p01 - sq * p00, p02
+                w[i, FR + 3, b], w[i, FR + 4, b], w[i, FR + 5, b] = cq * p10 + sq * p11, cq * p11 - sq * p10, p12
+                w[i, FR + 6, b], w[i, FR + 7, b], w[i, FR + 8, b] = cq * p20 + sq * p21, cq * p21 - sq * p20, p22
+                t0, t1, t2 = t0 + dq * p02, t1 + dq * p12, t2 + dq * p22
+                w[i, FR + 9, b], w[i, FR + 10, b], w[i, FR + 11, b] = t0, t1, t2
+                # Q̄_i along F_i's z axis: (z, o × z) revolute, (0, z) prismatic
+                w[i, W_, b], w[i, W_ + 1, b], w[i, W_ + 2, b] = rv * p02, rv * p12, rv * p22
+                w[i, V_, b] = rv * (t1 * p22 - t2 * p12) + pv * p02
+                w[i, V_ + 1, b] = rv * (t2 * p02 - t0 * p22) + pv * p12
+                w[i, V_ + 2, b] = rv * (t0 * p12 - t1 * p02) + pv * p22
+        if pack[r + STANDARD] < 0.5:             # a generator given apart from the motion
+            _generator(i, p, r, bc, pack, w)
         _link_inertia(i, r, bc, pack, w, inertia)
     _composite(n, bc, pack, w, inertia)
 
 
 @kernel
 def _generator(i, p, r, bc, pack, w):
-    """Q̄_i = (W, V): w = z axis of F_i, v = o × w (revolute), (0, z) prismatic; or Ad(F_p) Q_i."""
-    if pack[r + STANDARD] > 0.5:
-        if pack[r + REVOLUTE] > 0.5:
-            for b in range(bc):
-                z0, z1, z2 = w[i, FR + 2, b], w[i, FR + 5, b], w[i, FR + 8, b]
-                o0, o1, o2 = w[i, FR + 9, b], w[i, FR + 10, b], w[i, FR + 11, b]
-                w[i, W_, b], w[i, W_ + 1, b], w[i, W_ + 2, b] = z0, z1, z2
-                w[i, V_, b] = o1 * z2 - o2 * z1
-                w[i, V_ + 1, b] = o2 * z0 - o0 * z2
-                w[i, V_ + 2, b] = o0 * z1 - o1 * z0
-        else:
-            for b in range(bc):
-                w[i, W_, b] = w[i, W_ + 1, b] = w[i, W_ + 2, b] = 0.0
-                w[i, V_, b], w[i, V_ + 1, b], w[i, V_ + 2, b] = w[i, FR + 2, b], w[i, FR + 5, b], w[i, FR + 8, b]
-        return
+    """Q̄_i = Ad(F_p) Q_i for a generator Q_i that is not F_i's z axis: w = R w', v = R v' + o × w."""
     t0, t1, t2 = pack[r + TWIST], pack[r + TWIST + 1], pack[r + TWIST + 2]
     u0, u1, u2 = pack[r + TWIST + 3], pack[r + TWIST + 4], pack[r + TWIST + 5]
     if p < 0:
@@ -186,20 +200,44 @@ def _link_inertia(i, r, bc, pack, w, inertia):
 
 @kernel
 def _composite(n, bc, pack, w, inertia):
-    """J̃_i = Σ_{k ∈ subtree(i)} J̄_k, accumulated from the tips (children follow parents)."""
-    k = 9 if inertia else 3                  # Σ̄ and h̄ are adjacent slots, as are Σ̃ and h̃
-    lo = S_ if inertia else H_
-    src = SL if inertia else HL
+    """J̃_i = Σ_{k ∈ subtree(i)} J̄_k, accumulated from the tips (children follow parents);
+    Σ̄, h̄ (and Σ̃, h̃) are adjacent slots, so slot k of J̄ goes to slot k of J̃."""
     for i in range(n):
-        for s in range(k):
+        if inertia:
             for b in range(bc):
-                w[i, lo + s, b] = w[i, src + s, b]
+                w[i, S_ + 0, b] = w[i, SL + 0, b]
+                w[i, S_ + 1, b] = w[i, SL + 1, b]
+                w[i, S_ + 2, b] = w[i, SL + 2, b]
+                w[i, S_ + 3, b] = w[i, SL + 3, b]
+                w[i, S_ + 4, b] = w[i, SL + 4, b]
+                w[i, S_ + 5, b] = w[i, SL + 5, b]
+                w[i, S_ + 6, b] = w[i, SL + 6, b]
+                w[i, S_ + 7, b] = w[i, SL + 7, b]
+                w[i, S_ + 8, b] = w[i, SL + 8, b]
+        else:
+            for b in range(bc):
+                w[i, H_ + 0, b] = w[i, HL + 0, b]
+                w[i, H_ + 1, b] = w[i, HL + 1, b]
+                w[i, H_ + 2, b] = w[i, HL + 2, b]
     for i in range(n - 1, -1, -1):
         p = int(pack[HEAD + i * RECORD + PARENT])
         if p >= 0:
-            for s in range(k):
+            if inertia:
                 for b in range(bc):
-                    w[p, lo + s, b] += w[i, lo + s, b]
+                    w[p, S_ + 0, b] += w[i, S_ + 0, b]
+                    w[p, S_ + 1, b] += w[i, S_ + 1, b]
+                    w[p, S_ + 2, b] += w[i, S_ + 2, b]
+                    w[p, S_ + 3, b] += w[i, S_ + 3, b]
+                    w[p, S_ + 4, b] += w[i, S_ + 4, b]
+                    w[p, S_ + 5, b] += w[i, S_ + 5, b]
+                    w[p, S_ + 6, b] += w[i, S_ + 6, b]
+                    w[p, S_ + 7, b] += w[i, S_ + 7, b]
+                    w[p, S_ + 8, b] += w[i, S_ + 8, b]
+            else:
+                for b in range(bc):
+                    w[p, H_ + 0, b] += w[i, H_ + 0, b]
+                    w[p, H_ + 1, b] += w[i, H_ + 1, b]
+                    w[p, H_ + 2, b] += w[i, H_ + 2, b]
 
 
 @kernel
