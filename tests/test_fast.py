@@ -196,6 +196,12 @@ def test_a_read_only_install_with_an_unwritable_home_works():
     digest = hashlib.sha256(b"".join(p.read_bytes() for p in sorted((ROOT / "lagdyn").rglob("*.py")))
                             + b"".join(p.read_bytes() for p in sorted((ROOT / "reference").rglob("*.py"))))
     tmp_path = Path("/tmp") / f"lagdyn-readonly-{digest.hexdigest()[:12]}"      # reachable by nobody
+    for old in Path("/tmp").glob("lagdyn-readonly-*"):          # copies of older sources
+        if old != tmp_path and old.is_dir():
+            for path in [old, *old.rglob("*")]:
+                if path.is_dir() and not path.is_symlink():
+                    path.chmod(0o755)
+            shutil.rmtree(old, ignore_errors=True)
     if not (tmp_path / "site").exists():
         staging = Path(tempfile.mkdtemp(prefix="lagdyn-readonly-", dir="/tmp"))
         _read_only_site(staging)
