@@ -16,13 +16,22 @@ def add_arguments(p):
     p.add_argument("--feedback", help="Markdown feedback for the student (default: beside the results, .md)")
     p.add_argument("--isolation", choices=("auto", "root", "userns", "plain"), default="auto",
                    help="sandbox for the student's code (default: the strongest available)")
+    add_language(p)
     p.add_argument("--quiet", action="store_true", help="no terminal summary")
+
+
+def add_language(p):
+    from lagdyn.grade.messages import LANGUAGES
+    p.add_argument("--lang", choices=LANGUAGES, help="language of the feedback, the results and the "
+                   "terminal (default: the assignment's 'language', else en)")
 
 
 def load_setup(args):
     """(assignment, robot) from --assignment and --robot; one-line errors for mistakes."""
     from lagdyn.grade import default_assignment, load_assignment
     a = load_assignment(args.assignment) if args.assignment else default_assignment()
+    if getattr(args, "lang", None):
+        a.language = args.lang
     robot_name = args.robot or a.robot
     if robot_name is None and not a.student_robot:
         raise RobotFileError(args.assignment or "lagdyn grade", "robot",

@@ -9,6 +9,7 @@ from lagdyn.errors import RobotFileError
 
 
 def add_arguments(p):
+    from lagdyn.commands.grade import add_language
     p.add_argument("folder", help="one submission per entry: a .py or .ipynb file, or a folder")
     p.add_argument("--robot", help="robot file, URDF or bundled name (default: the assignment's 'robot')")
     p.add_argument("--assignment", help="assignment file (YAML)")
@@ -16,6 +17,7 @@ def add_arguments(p):
     p.add_argument("--jobs", type=int, default=os.cpu_count() or 1,
                    help="submissions graded at once (default: one per core)")
     p.add_argument("--isolation", choices=("auto", "root", "userns", "plain"), default="auto")
+    add_language(p)
     p.add_argument("--quiet", action="store_true", help="no progress bar or summary")
 
 

@@ -14,6 +14,7 @@ from pathlib import Path
 import yaml
 
 from ..errors import RobotFileError
+from .messages import LANGUAGES
 from .sandbox import Limits
 
 # part -> (default function name, default weight, what it computes, course step)
@@ -29,7 +30,7 @@ DEFAULT_BLOCKED = ("lagdyn", "reference", "pinocchio", "mujoco")
 VISIBILITY = ("visible", "hidden", "after_due_date", "after_published")
 TOP_FIELDS = {"title", "robot", "student_robot", "seed", "record_seed", "show_expected",
               "visibility", "samples", "tolerance", "dt", "limits", "blocked_imports", "parts",
-              "entry", "notes"}
+              "entry", "notes", "language"}
 PART_FIELDS = {"weight", "function", "matrix_function", "samples", "tolerance", "dt", "name"}
 LIMIT_FIELDS = {"call_seconds", "load_seconds", "total_seconds", "memory_mb", "output_kb",
                 "processes"}
@@ -69,6 +70,7 @@ class Assignment:
     record_seed: bool = False
     show_expected: bool = True
     visibility: str = "visible"
+    language: str = "en"              # of the feedback: en | es (lagdyn/grade/messages)
     limits: Limits = field(default_factory=Limits)
     blocked_imports: list[str] = field(default_factory=lambda: list(DEFAULT_BLOCKED))
     entry: list[str] = field(default_factory=list)
@@ -124,6 +126,7 @@ def from_dict(data, file: str) -> Assignment:
     a.record_seed = r.boolean(data.get("record_seed", False), "record_seed")
     a.show_expected = r.boolean(data.get("show_expected", True), "show_expected")
     a.visibility = r.choice(data.get("visibility", "visible"), VISIBILITY, "visibility")
+    a.language = r.choice(data.get("language", "en"), LANGUAGES, "language")
     samples = r.integer(data.get("samples", 20), "samples", 1, 10_000)
     rtol, atol = r.tolerance(data.get("tolerance"), "tolerance", (1e-6, 1e-8))
     dt = r.number(data.get("dt", 0.01), "dt", positive=True)

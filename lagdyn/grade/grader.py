@@ -24,7 +24,8 @@ from .. import __version__, fast
 from ..errors import RobotFileError
 from ..model import Robot
 from ..robotfile import robot_from_dict
-from . import codes
+from . import codes, messages
+from .codes import STRUCTURAL
 from .assignment import Assignment, Part, default_assignment
 from .sandbox import Sandbox, SandboxFailure
 from .submission import Submission, SubmissionError, read_submission
@@ -35,8 +36,6 @@ PART_ARGS = {"inertia_matrix": ("q",), "coriolis": ("q", "qd"), "gravity_vector"
              "euler_step": ("q", "qd", "tau")}
 PART_INDEX = {k: i for i, k in enumerate(PART_ARGS)}
 MAX_STUDENT_DOF = 12
-STRUCTURAL = ("missing_function", "blocked_import", "exception", "timeout", "memory", "crash",
-              "protocol", "wrong_type", "wrong_shape", "nan")
 
 
 @dataclass
@@ -80,6 +79,7 @@ class Report:
     messages: list[str] = field(default_factory=list)
     visibility: str = "visible"
     show_expected: bool = True
+    language: str = "en"
 
     @property
     def score(self) -> float:
@@ -95,6 +95,7 @@ class Report:
 
 
 # -- entry point ---------------------------------------------------------------------------
+@messages.speaking_assignment
 def grade(submission, robot: Robot | None, assignment: Assignment | None = None, *,
           isolation: str = "auto", seed: int | None = None, hide=()) -> Report:
     """Grade the .py/.ipynb file or folder `submission` against `robot`'s model."""
@@ -109,7 +110,7 @@ def grade(submission, robot: Robot | None, assignment: Assignment | None = None,
         return _unreadable(str(submission), robot, a, str(e), t0)
     key = grading_key(sub.sha256, a, robot)
     parts = []
-    messages = [f"left out {len(sub.skipped)} link(s) or special file(s): {', '.join(sub.skipped[:5])}"] \
+    notes = [messages.text("diagnosis.left_out", count=len(sub.skipped), names=", ".join(sub.skipped[:5]))] \
         if sub.skipped else []
     session = _Session(sub, a, hide, isolation, t0 + a.limits.total_seconds)
     cache = []
@@ -138,8 +139,8 @@ def grade(submission, robot: Robot | None, assignment: Assignment | None = None,
                   sha256=sub.sha256, robot=robot.name, grading_key=key, parts=parts,
                   load_errors=session.load_errors, notes=session.notes, printed=session.printed,
                   isolation=session.isolation, execution_time=time.monotonic() - t0,
-                  seed=seed if a.record_seed else None, messages=messages + session.messages,
-                  visibility=a.visibility, show_expected=a.show_expected)
+                  seed=seed if a.record_seed else None, messages=notes + session.messages,
+                  visibility=a.visibility, show_expected=a.show_expected, language=a.language)
 
 
 def _robot_for(sub: Submission, robot, a: Assignment):
@@ -213,8 +214,7 @@ class _Session:
         if self.fatal is not None:
             raise self.fatal
         if self.sb is None and time.monotonic() >= self.deadline:
-            raise SandboxFailure("timeout", "the time limit for the whole submission was reached "
-                                 "before this part: it was not run")
+            raise SandboxFailure("timeout", messages.text("diagnosis.not_run"))
         if self.sb is None:
             sb = Sandbox(self.sub.cells, self.sub.files, self.sub.entry, self.sub.kind,
                          self.a.functions(), self.a.limits, self.a.blocked_imports, self.hide,
@@ -233,7 +233,8 @@ class _Session:
                 self.ready = ready
                 self.load_errors, self.notes = ready.errors, ready.notes
                 self.isolation = ready.isolation
-                self.messages += [f"sandbox: {e}" for e in ready.isolation.get("errors", [])]
+                self.messages += [messages.text("diagnosis.sandbox_note", error=e)
+                                  for e in ready.isolation.get("errors", [])]
             self.sb = sb
         return self.sb
 
@@ -256,8 +257,8 @@ class _Session:
             self._finish(sb)
             self.sb = None
             if self.starts == 1:
-                self.messages.append(f"{part.name}: {f.message}; the code was started again "
-                                     "for the next part")
+                self.messages.append(messages.text("diagnosis.restarted", part=part.name,
+                                                   message=f.message))
             return results, f, fn
         return results, None, fn
 
@@ -281,9 +282,8 @@ def expected_shape(part: Part, n: int) -> tuple:
 
 
 def shape_words(part: Part, n: int) -> str:
-    return {"inertia_matrix": f"a {n}×{n} matrix",
-            "euler_step": f"a pair (q_next, qd_next) of {n} values each"}.get(
-        part.key, f"a vector of {n} values")
+    return messages.text({"inertia_matrix": "shape.matrix", "euler_step": "shape.pair"}.get(
+        part.key, "shape.vector"), n=n)
 
 
 def conform(y: np.ndarray, shape: tuple, flat: bool = False) -> np.ndarray | None:
@@ -329,17 +329,18 @@ def _collect(part, robot, inputs, results, failure, fn):
         if part.key == "coriolis" and fn == part.matrix_function:
             y2 = conform(y, (n, n))
             if y2 is None:
-                problem("wrong_shape", r.index, f"{fn} returned shape {tuple(y.shape)}, "
-                        f"expected a {n}×{n} matrix")
+                problem("wrong_shape", r.index, messages.text(
+                    "diagnosis.matrix_shape", function=fn, shape=tuple(y.shape), n=n))
                 continue
             with np.errstate(all="ignore"):
                 y = y2 @ inputs["qd"][r.index]
         y2 = conform(y, shape, flat=part.key == "euler_step")
         if y2 is None:
-            problem("wrong_shape", r.index, f"returned shape {tuple(y.shape)}, expected "
-                    f"{shape_words(part, n)} (shape {shape})")
+            problem("wrong_shape", r.index, messages.text(
+                "diagnosis.wrong_shape", shape=tuple(y.shape), words=shape_words(part, n), expected=shape))
         elif not np.all(np.isfinite(y2)):
-            problem("nan", r.index, f"{int(np.sum(~np.isfinite(y2)))} of {y2.size} values are NaN or infinite")
+            problem("nan", r.index, messages.text("diagnosis.nan", count=int(np.sum(~np.isfinite(y2))),
+                                                  size=y2.size))
         else:
             got[r.index] = y2
     if failure is not None:
@@ -354,13 +355,13 @@ def score_part(part: Part, robot: Robot, inputs, ev: Evaluator, expected, result
     pr = PartResult(key=part.key, name=part.name, weight=part.weight, score=0.0, passed=0,
                     total=B, function=fn)
     if fn is None and failure is None:
-        names = " or ".join(f"`{f}`" for f in part.functions)
-        msg = f"No function {names} is defined"
+        names = messages.text("diagnosis.or").join(f"`{f}`" for f in part.functions)
+        msg = messages.text("diagnosis.no_function", names=names)
         if session.load_errors:
             e = session.load_errors[0]
-            msg += (f"; the code stopped with {e['type']}: {e['message']}"
-                    f"{' (' + e['where'] + ')' if e.get('where') else ''} before defining it")
-        pr.diagnoses.append(Diagnosis(part.key, "missing_function", msg, "contract"))
+            msg += messages.text("diagnosis.stopped_before", type=e['type'], message=e['message'],
+                                 where=' (' + e['where'] + ')' if e.get('where') else '')
+        pr.diagnoses.append(Diagnosis(part.key, "missing_function", msg, codes.step("missing_function")))
         return pr
     got, problems = _collect(part, robot, inputs, results, failure, fn)
     scale, tol = _tolerances(expected, part)
@@ -376,19 +377,20 @@ def score_part(part: Part, robot: Robot, inputs, ev: Evaluator, expected, result
         if code in problems:
             items = problems[code]
             s, msg = items[0]
-            count = f" ({len(items)} of {B} samples)" if len(items) > 1 else ""
+            count = messages.text("diagnosis.count", count=len(items), total=B) if len(items) > 1 else ""
             msg = msg if msg.endswith((".", ")", "!", "?")) else msg + "."
-            pr.diagnoses.append(Diagnosis(part.key, code, f"{codes.title(code)}{count}: {msg}"
-                                          + _advice_suffix(code, part, n), codes.step(code)))
+            pr.diagnoses.append(Diagnosis(part.key, code, messages.text(
+                "diagnosis.structural", title=codes.title(code), count=count, message=msg)
+                + _advice_suffix(code, part, n), codes.step(code)))
     if part.key == "inertia_matrix":
         asym = [s for s, y in enumerate(got) if y is not None and
                 _err(y, y.T) > tol[s]]
         if asym:
             s = asym[0]
-            pr.diagnoses.append(Diagnosis(part.key, "not_symmetric",
-                                          f"{codes.title('not_symmetric')} in {len(asym)} of {B} "
-                                          f"samples (max |M − Mᵀ| = {_err(got[s], got[s].T):.3g}). "
-                                          + codes.advice("not_symmetric"), "L6"))
+            pr.diagnoses.append(Diagnosis(part.key, "not_symmetric", messages.text(
+                "diagnosis.not_symmetric", title=codes.title("not_symmetric"), count=len(asym),
+                total=B, error=f"{_err(got[s], got[s].T):.3g}", advice=codes.advice("not_symmetric")),
+                codes.step("not_symmetric")))
     failing = [s for s in range(B) if got[s] is not None and not passed[s]]
     if failing:
         found = _explain(part, robot, ev, expected, got, failing, scale, tol, catalogue())
@@ -402,11 +404,12 @@ def score_part(part: Part, robot: Robot, inputs, ev: Evaluator, expected, result
 def _point_to_the_pieces(parts):
     """τ, q̈ and the Euler step are built from M, C and G: when they match no known mistake,
     say what the parts for M, C and G found."""
-    found = [(p.name, d.code) for p in parts if p.key in ("inertia_matrix", "coriolis", "gravity_vector")
+    found = [(messages.part_name(p.key, p.name), d.code) for p in parts if p.key in ("inertia_matrix", "coriolis", "gravity_vector")
              for d in p.diagnoses if d.code != "mismatch"]
     if not found:
         return
-    hint = " Fix the pieces first: " + "; ".join(f"{name} has {code}" for name, code in found) + "."
+    hint = messages.text("diagnosis.fix_pieces", found="; ".join(
+        messages.text("diagnosis.piece", part=name, code=code) for name, code in found))
     for p in parts:
         if p.key in ("inverse_dynamics", "forward_dynamics", "euler_step"):
             for d in p.diagnoses:
@@ -449,21 +452,20 @@ def _explain(part, robot, ev, expected, got, failing, scale, tol, catalogue) -> 
             fmt = {}
             if code == "dh_convention":
                 std = robot.kind == "dh"
-                fmt = {"convention": "standard DH" if std else "modified DH",
+                fmt = {"convention": messages.text("dh.standard" if std else "dh.modified"),
                        "formula": "Rz(θ_i) Tz(d_i) Tx(a_i) Rx(α_i)" if std else
                        "Rx(α_{i-1}) Tx(a_{i-1}) Rz(θ_i) Tz(d_i)"}
-            out.append(Diagnosis(part.key, code,
-                                 f"{codes.title(code)}: your values match the model with "
-                                 f"{best.label} ({best_agree} of {B} samples). "
-                                 f"{codes.advice(code, **fmt)}", codes.step(code)))
+            out.append(Diagnosis(part.key, code, messages.text(
+                "diagnosis.match", title=codes.title(code), label=messages.variant_label(best, robot),
+                agree=best_agree, total=B, advice=codes.advice(code, **fmt)), codes.step(code)))
         return out
     where = _localise(part, robot, expected, got, failing, tol)
-    msg = (f"{codes.title('mismatch')} in {len(failing)} of {B} samples{where}. "
-           f"{codes.advice('mismatch')}")
+    msg = messages.text("diagnosis.mismatch", title=codes.title("mismatch"), count=len(failing),
+                        total=B, where=where, advice=codes.advice("mismatch"))
     if closest is not None and closest_err < ref_err / 100:
-        msg += (f" The nearest known mistake is {closest.label} ({', '.join(closest.codes)}), "
-                "but it does not explain the values fully: maybe two mistakes together.")
-    return [Diagnosis(part.key, "mismatch", msg, "")]
+        msg += messages.text("diagnosis.nearest", label=messages.variant_label(closest, robot),
+                             codes=", ".join(closest.codes))
+    return [Diagnosis(part.key, "mismatch", msg, codes.step("mismatch"))]
 
 
 def _localise(part, robot, expected, got, failing, tol) -> str:
@@ -477,9 +479,9 @@ def _localise(part, robot, expected, got, failing, tol) -> str:
     elif part.key == "euler_step":
         names = [f"{'q' if r == 0 else 'q̇'}{j + 1}(t+Δt)" for r, j in idx]
     else:
-        names = [f"joint {i[0] + 1}" for i in idx]
-    more = f" and {len(names) - 8} more" if len(names) > 8 else ""
-    return f" (entries that differ: {', '.join(names[:8])}{more})"
+        names = [messages.text("diagnosis.joint", i=i[0] + 1) for i in idx]
+    more = messages.text("diagnosis.more", count=len(names) - 8) if len(names) > 8 else ""
+    return messages.text("diagnosis.entries", names=", ".join(names[:8]), more=more)
 
 
 def _worst(part, inputs, expected, got, ratio, failing, problems, show_expected):
@@ -509,9 +511,9 @@ def _worst(part, inputs, expected, got, ratio, failing, problems, show_expected)
 def _unreadable(path, robot, a: Assignment, message: str, t0) -> Report:
     parts = [PartResult(key=p.key, name=p.name, weight=p.weight, score=0.0, passed=0,
                         total=p.samples, function=None,
-                        diagnoses=[Diagnosis(p.key, "unreadable", message, "contract")])
+                        diagnoses=[Diagnosis(p.key, "unreadable", message, codes.step("unreadable"))])
              for p in a.parts]
     return Report(title=a.title, submission=path, entry="", kind="", sha256="",
                   robot=getattr(robot, "name", ""), grading_key="", parts=parts,
                   execution_time=time.monotonic() - t0, messages=[message],
-                  visibility=a.visibility, show_expected=a.show_expected)
+                  visibility=a.visibility, show_expected=a.show_expected, language=a.language)
