@@ -90,18 +90,18 @@ def test_a_killed_batch_loses_no_finished_grade(tmp_path):
     proc = subprocess.Popen(cmd, start_new_session=True, stdout=subprocess.DEVNULL,
                             stderr=subprocess.PIPE)
     deadline = time.monotonic() + 60
-    while not list(out.glob("*/results.json")) and time.monotonic() < deadline:
+    while not list(out.glob("results/*/results.json")) and time.monotonic() < deadline:
         time.sleep(0.05)
     workers = _children(proc.pid)
     os.killpg(proc.pid, signal.SIGKILL)
     proc.wait()
-    done = sorted(p.parent.name for p in out.glob("*/results.json"))
+    done = sorted(p.parent.name for p in out.glob("results/*/results.json"))
     assert 1 <= len(done) < 6, done
-    for p in out.glob("*/results.json"):          # every file there is whole
+    for p in out.glob("results/*/results.json"):          # every file there is whole
         jsonschema.validate(json.loads(p.read_text()), RESULTS_SCHEMA)
     time.sleep(0.5)
     assert workers and not sandboxes_of(workers), "a sandbox outlived the killed batch"
-    before = len(list(out.glob("*/results.json")))
+    before = len(list(out.glob("results/*/results.json")))
     r = subprocess.run(cmd[:-1], capture_output=True, text=True, timeout=120)
     assert r.returncode == 0, r.stderr
     assert f"{6 - before} graded, {before} already graded, 0 failed" in r.stdout

@@ -1,27 +1,77 @@
-"""Grading a folder of submissions: one per file or folder, in parallel over the cores.
+"""Grading a folder of submissions: one per file or folder, in parallel over the cores or on a
+Dask cluster (`scheduler=`, lagdyn.grade.cluster).
 
-Each finished grade is written at once (results.json and feedback.md, atomically) and the
-gradebook CSV is rewritten after every grade, so killing the batch loses only the grades in
-progress. A rerun skips every submission whose results.json carries the same grading key
-(submission content, assignment settings, robot, lagdyn version) and grades the rest.
+The output folder holds `gradebook.csv`, `summary.md`, `summary.html` and `results/<name>/`
+(results.json and feedback.md of one submission). Submissions live in their own namespace
+below `results/`, under a name that is a safe, injective function of the submission's name
+(`output_names`), so no submission name, however chosen, can collide with an output or with
+another submission; the layout checks (`check_layout`) refuse folders that would nest outputs
+in inputs or inputs in outputs.
+
+Each submission is packed (its files read once, `Job`) and graded by `grade_job`, the same
+function on a local worker process and on a Dask worker: it unpacks the files into a private
+staging folder, grades them in the sandbox and returns the rendered results. This process
+writes each one as it arrives (atomically) and rewrites the gradebook, so killing the batch,
+the scheduler or a worker loses only the grades in progress. A rerun skips every submission
+whose results.json carries the same grading key (submission content, assignment settings,
+robot, lagdyn version) and grades the rest.
 """
 from __future__ import annotations
 
 import csv
+import hashlib
 import io
 import json
 import os
 import re
 import resource
+import shutil
+import socket
+import tempfile
 import time
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from collections import Counter
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from dataclasses import dataclass
 from pathlib import Path
 
+from .. import __version__
+from ..errors import RobotFileError
 from ..files import write_atomic
 from .assignment import Assignment
 from .grader import _robot_for, grade, grading_key
-from .results import write_results
+from .results import display_name, render, write_rendered
 from .submission import SubmissionError, read_submission
+
+GRADEBOOK, SUMMARY_MD, SUMMARY_HTML, RESULTS = "gradebook.csv", "summary.md", "summary.html", "results"
+OUTPUTS = (GRADEBOOK, SUMMARY_MD, SUMMARY_HTML, RESULTS)     # everything the batch writes in --out
+KEPT_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9._-]{0,99}")   # a submission name used as it is
+GRADEBOOK_SECONDS = 0.5          # the gradebook is rewritten at most this often (and at the end)
+IN_FLIGHT_PER_SLOT = 4           # submissions packed and queued per worker slot at a time
+
+
+# -- the layout: inputs and outputs never meet ---------------------------------------------
+def check_layout(folder: Path, out: Path) -> None:
+    """One-line errors for an output folder that would mix with the submissions."""
+    f, o = folder.resolve(), out.resolve()
+    if f == o:
+        raise RobotFileError(str(out), "", "the output folder is the submissions folder: give --out "
+                             "another folder (a new subfolder is fine)")
+    for name in OUTPUTS:
+        p = o / name
+        if f == p or p in f.parents:
+            raise RobotFileError(str(folder), "", f"the submissions folder lies inside the output "
+                                 f"'{name}' of {out}: give --out another folder")
+        if name != RESULTS and (p.is_dir() or (p.exists() and not p.is_file())):
+            raise RobotFileError(str(p), "", "expected a file the batch writes, found a folder or "
+                                 "special file: move it away or give --out another folder")
+    if (o / RESULTS).exists() and not (o / RESULTS).is_dir():
+        raise RobotFileError(str(o / RESULTS), "", "expected the folder of per-submission results, "
+                             "found a file: move it away or give --out another folder")
+    if f in o.parents:
+        top = f / o.relative_to(f).parts[0]           # the entry of `folder` holding the outputs
+        if top != o:
+            raise RobotFileError(str(out), "", f"the output folder lies inside the submission "
+                                 f"'{display_name(top.name)}': give --out another folder")
 
 
 def list_submissions(folder: Path, out: Path | None = None) -> list[Path]:
@@ -39,25 +89,73 @@ def list_submissions(folder: Path, out: Path | None = None) -> list[Path]:
     return subs
 
 
-def safe_name(name: str) -> str:
-    return re.sub(r"[^A-Za-z0-9._-]+", "_", name).strip("._") or "submission"
+def output_names(names) -> dict[str, str]:
+    """Submission name -> the name of its results folder: the name itself when it is plain
+    ASCII (letters, digits, . _ -, up to 100 characters) and no other submission has it in
+    another case; otherwise its plain characters and a hash of the whole name after a '~'
+    (a character no kept name holds), so two different names never share a folder."""
+    names = list(names)
+    kept = [n for n in names if KEPT_NAME.fullmatch(n)]
+    folded = Counter(n.casefold() for n in kept)
+    out = {}
+    for n in names:
+        if KEPT_NAME.fullmatch(n) and folded[n.casefold()] == 1:
+            out[n] = n
+        else:
+            stem = re.sub(r"[^A-Za-z0-9._-]+", "_", n).strip("._-")[:60] or "submission"
+            out[n] = f"{stem}~{hashlib.sha256(os.fsencode(n)).hexdigest()[:16]}"
+    return out
 
 
-def expected_key(path: Path, robot, a: Assignment) -> str | None:
+# -- one submission, packed and graded -----------------------------------------------------
+@dataclass
+class Job:
+    """One submission as data: graded the same way on any machine."""
+    name: str                          # its results folder (output_names)
+    display: str                       # its name in the folder, as text
+    path: str                          # where it was read (for the report)
+    entry_name: str                    # the file or folder name the grade sees
+    is_folder: bool
+    files: dict[str, bytes]            # relative path -> content (the whole folder, or the file)
+
+
+def pack(path: Path, name: str, a: Assignment) -> Job:
+    """Read the submission's files once, with the submission reader's limits (SubmissionError
+    when it cannot be read)."""
+    sub = read_submission(path, a.entry, a.functions())
+    return Job(name=name, display=display_name(path.name), path=str(path), entry_name=path.name,
+               is_folder=path.is_dir(), files=sub.files)
+
+
+def grade_job(job: Job, robot, a: Assignment, isolation: str, hide=()) -> dict:
+    """Grade one packed submission in its own sandbox: the task a local worker process or a
+    Dask worker runs. Returns the rendered results.json data and feedback.md text."""
+    stage = Path(tempfile.mkdtemp(prefix="lagdyn-stage-"))
     try:
-        sub = read_submission(path, a.entry, a.functions())
-        r, _ = _robot_for(sub, robot, a)
-    except (SubmissionError, ValueError):
-        return None
-    return grading_key(sub.sha256, a, r)
+        os.chmod(stage, 0o700)
+        target = stage / job.entry_name
+        for rel, data in job.files.items():
+            p = target / rel if job.is_folder else target
+            p.parent.mkdir(parents=True, exist_ok=True)
+            p.write_bytes(data)
+        if job.is_folder:
+            target.mkdir(exist_ok=True)
+        # the student's code sees neither the staging folder nor the batch's folders
+        report = grade(target, robot, a, isolation=isolation, hide=[str(stage), *hide])
+        report.submission = job.path
+        data, feedback = render(report)
+    finally:
+        shutil.rmtree(stage, ignore_errors=True)
+    return {"results": data, "feedback": feedback, "worker": f"{socket.gethostname()}:{os.getpid()}"}
 
 
-def _grade_one(path: Path, robot, a: Assignment, out_dir: Path, isolation: str, hide):
-    report = grade(path, robot, a, isolation=isolation, hide=hide)
-    data = write_results(report, out_dir / "results.json", out_dir / "feedback.md")
-    return {**_row(path.name, data, out_dir / "results.json"), "worker": os.getpid()}
+def _grade_unreadable(path: Path, robot, a: Assignment) -> dict:
+    """A submission that cannot be packed: graded here (no code of it runs)."""
+    data, feedback = render(grade(path, robot, a, isolation="plain"))
+    return {"results": data, "feedback": feedback, "worker": f"{socket.gethostname()}:{os.getpid()}"}
 
 
+# -- the gradebook -------------------------------------------------------------------------
 def _row(name: str, data: dict, results_path: Path) -> dict:
     extra = data.get("extra_data", {})
     parts = extra.get("parts", {})
@@ -68,7 +166,7 @@ def _row(name: str, data: dict, results_path: Path) -> dict:
         row[key] = round(p.get("score", 0), 4)
     row["diagnoses"] = ";".join(sorted({d["code"] for d in extra.get("diagnoses", [])}))
     row["sha256"] = extra.get("submission_sha256", "")
-    row["results"] = str(results_path)
+    row["results"] = display_name(results_path)
     return row
 
 
@@ -97,52 +195,138 @@ def write_gradebook(path: Path, rows: dict, part_keys):
     write_atomic(path, buf.getvalue(), make_folder=True)
 
 
+def expected_key(path: Path, robot, a: Assignment) -> str | None:
+    try:
+        sub = read_submission(path, a.entry, a.functions())
+        r, _ = _robot_for(sub, robot, a)
+    except (SubmissionError, ValueError):
+        return None
+    return grading_key(sub.sha256, a, r)
+
+
+# -- the batch -----------------------------------------------------------------------------
+class SchedulerLost(RuntimeError):
+    """The Dask scheduler went away mid-batch; what finished is written."""
+
+
 def grade_batch(folder: Path, robot, a: Assignment, out: Path, jobs: int = 1,
                 isolation: str = "auto", assignment_path=None, robot_name=None,
-                progress: bool = False) -> dict:
+                progress: bool = False, scheduler: str | None = None, retries: int = 1,
+                summary: bool = True) -> dict:
+    """Grade every submission of `folder` into `out`; locally with `jobs` processes, or on the
+    Dask cluster whose scheduler is at `scheduler` (tcp://host:port)."""
     t0 = time.monotonic()
     cpu0 = _cpu()
+    folder, out = Path(folder), Path(out)
+    check_layout(folder, out)
     out.mkdir(parents=True, exist_ok=True)
     subs = list_submissions(folder, out)
-    gradebook = out / "gradebook.csv"
+    names = output_names([s.name for s in subs])
+    gradebook = out / GRADEBOOK
     part_keys = [p.key for p in a.parts]
-    rows, todo, used = {}, [], set()
+    rows, data_of, todo = {}, {}, []
     for s in subs:
-        name = safe_name(s.name)
-        while name in used:                         # a.py and a.ipynb, or names made alike
-            name += "_"
-        used.add(name)
-        res = out / name / "results.json"
+        name = names[s.name]
+        res = out / RESULTS / name / "results.json"
         key = expected_key(s, robot, a)
         old = _read_json(res)
         if key and old and old.get("extra_data", {}).get("grading_key") == key:
-            rows[name] = {**_row(s.name, old, res), "status": "graded earlier"}
+            rows[name] = {**_row(display_name(s.name), old, res), "status": "graded earlier"}
+            data_of[name] = old
         else:
             todo.append((s, name))
     # the students' code sees neither the other submissions nor the results nor the assignment
     hide = [str(folder.resolve()), str(out.resolve())] + ([str(assignment_path)] if assignment_path else [])
-    graded = failed = 0
+    counts = {"graded": 0, "failed": 0}
     bar = _progress(progress, len(todo))
-    with ProcessPoolExecutor(max_workers=max(1, jobs)) as pool:
-        futures = {pool.submit(_grade_one, s, robot, a, out / name, isolation, hide): (s, name)
-                   for s, name in todo}
-        for f in as_completed(futures):
-            s, name = futures[f]
-            try:
-                rows[name] = {**f.result(), "status": "graded"}
-                graded += 1
-            except Exception as e:                # the grader's own failure: recorded, not fatal
-                rows[name] = {"submission": s.name, "score": 0, "status": f"error: {e}"[:300]}
-                failed += 1
+    last_write = [0.0]
+
+    def finished(s: Path, name: str, outcome):
+        res = out / RESULTS / name / "results.json"
+        if isinstance(outcome, dict) and outcome["results"].get("extra_data", {}).get(
+                "lagdyn_version") not in (None, __version__):
+            outcome = RuntimeError(f"the worker runs lagdyn {outcome['results']['extra_data']['lagdyn_version']}, "
+                                   f"this grader {__version__}: install the same version everywhere")
+        if isinstance(outcome, dict):
+            write_rendered(outcome["results"], outcome["feedback"], res, res.with_name("feedback.md"))
+            rows[name] = {**_row(display_name(s.name), outcome["results"], res), "status": "graded",
+                          "worker": outcome["worker"]}
+            data_of[name] = outcome["results"]
+            counts["graded"] += 1
+        else:                                  # the grader's own failure: recorded, not fatal
+            rows[name] = {"submission": display_name(s.name), "score": 0,
+                          "status": f"error: {type(outcome).__name__}: {outcome}"[:300]}
+            counts["failed"] += 1
+        if time.monotonic() - last_write[0] >= GRADEBOOK_SECONDS:
             write_gradebook(gradebook, rows, part_keys)
-            if bar:
-                bar[0].advance(bar[1])
-    if bar:
-        bar[0].stop()
-    write_gradebook(gradebook, rows, part_keys)
-    return {"graded": graded, "skipped": len(subs) - len(todo), "failed": failed,
-            "gradebook": str(gradebook), "wall": time.monotonic() - t0, "cpu": _cpu() - cpu0,
-            "rows": rows}
+            last_write[0] = time.monotonic()
+        if bar:
+            bar[0].advance(bar[1])
+
+    packed = _packed(todo, robot, a, finished)
+    lost = None
+    try:
+        if scheduler:
+            from .cluster import run_on_cluster
+            run_on_cluster(scheduler, packed, robot, a, isolation, hide, finished, retries)
+        else:
+            _run_local(packed, robot, a, isolation, hide, finished, max(1, jobs))
+    except SchedulerLost as e:
+        lost = e
+    finally:
+        if bar:
+            bar[0].stop()
+        write_gradebook(gradebook, rows, part_keys)
+    result = {"graded": counts["graded"], "skipped": len(subs) - len(todo), "failed": counts["failed"],
+              "gradebook": str(gradebook), "wall": time.monotonic() - t0, "cpu": _cpu() - cpu0,
+              "rows": rows, "not_graded": len(todo) - counts["graded"] - counts["failed"]}
+    if summary:
+        from .summary import write_summary
+        result["summary"] = [str(p) for p in write_summary(out, rows, data_of, a, robot_name or
+                                                           getattr(robot, "name", ""))]
+    if lost is not None:
+        raise SchedulerLost(f"{lost}: {result['graded']} graded in this run and written to "
+                            f"{gradebook}, {result['not_graded']} not graded; run the same "
+                            f"command again to grade the rest") from None
+    return result
+
+
+def _packed(todo, robot, a, finished):
+    """(path, name, job) for each submission to grade; one that cannot be packed is graded
+    at once here (its report says why) and left out."""
+    for s, name in todo:
+        try:
+            job = pack(s, name, a)
+        except SubmissionError:
+            try:
+                finished(s, name, _grade_unreadable(s, robot, a))
+            except Exception as e:             # the grader's own failure
+                finished(s, name, e)
+            continue
+        yield s, name, job
+
+
+def _run_local(packed, robot, a, isolation, hide, finished, jobs: int):
+    """At most jobs × IN_FLIGHT_PER_SLOT packed submissions in the pool at a time."""
+    with ProcessPoolExecutor(max_workers=jobs) as pool:
+        pending = {}
+        for s, name, job in packed:
+            pending[pool.submit(grade_job, job, robot, a, isolation, hide)] = (s, name)
+            while len(pending) >= jobs * IN_FLIGHT_PER_SLOT:
+                _drain(pending, finished, FIRST_COMPLETED)
+        while pending:
+            _drain(pending, finished, FIRST_COMPLETED)
+
+
+def _drain(pending: dict, finished, how):
+    done, _ = wait(list(pending), return_when=how)
+    for f in done:
+        s, name = pending.pop(f)
+        try:
+            outcome = f.result()
+        except Exception as e:
+            outcome = e
+        finished(s, name, outcome)
 
 
 def _cpu() -> float:
