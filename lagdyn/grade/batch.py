@@ -130,7 +130,8 @@ def pack(path: Path, name: str, a: Assignment) -> Job:
 def grade_job(job: Job, robot, a: Assignment, isolation: str, hide=()) -> dict:
     """Grade one packed submission in its own sandbox: the task a local worker process or a
     Dask worker runs. Returns the rendered results.json data and feedback.md text."""
-    stage = Path(tempfile.mkdtemp(prefix="lagdyn-stage-"))
+    _sweep_stale_stages()
+    stage = Path(tempfile.mkdtemp(prefix=f"lagdyn-stage-{os.getpid()}-"))
     try:
         os.chmod(stage, 0o700)
         target = stage / job.entry_name
@@ -147,6 +148,21 @@ def grade_job(job: Job, robot, a: Assignment, isolation: str, hide=()) -> dict:
     finally:
         shutil.rmtree(stage, ignore_errors=True)
     return {"results": data, "feedback": feedback, "worker": f"{socket.gethostname()}:{os.getpid()}"}
+
+
+_swept: list = []
+
+
+def _sweep_stale_stages():
+    """Remove the staging folders of worker processes that were killed (named after a pid
+    that is gone)."""
+    if _swept:
+        return
+    _swept.append(True)
+    for p in Path(tempfile.gettempdir()).glob("lagdyn-stage-*-*"):
+        pid = p.name.split("-")[2]
+        if pid.isdigit() and int(pid) != os.getpid() and not os.path.exists(f"/proc/{pid}"):
+            shutil.rmtree(p, ignore_errors=True)
 
 
 def _grade_unreadable(path: Path, robot, a: Assignment) -> dict:

@@ -17,20 +17,21 @@ local worker process does; the rendered results come back here and are written a
 """
 from __future__ import annotations
 
+import contextlib
 import itertools
+import logging
 import uuid
 
 from .batch import IN_FLIGHT_PER_SLOT, SchedulerLost, grade_job
 from ..errors import RobotFileError
 
-CONNECT_SECONDS = 10
-
-
 def connect(address: str):
-    """A Client of the scheduler at `address`; a one-line error when there is none."""
+    """A Client of the scheduler at `address`; a one-line error when there is none (after
+    Dask's `distributed.comm.timeouts.connect`, 30 s unless configured, e.g. with the
+    environment variable DASK_DISTRIBUTED__COMM__TIMEOUTS__CONNECT=5s)."""
     from distributed import Client
     try:
-        return Client(address, timeout=f"{CONNECT_SECONDS}s", set_as_default=False)
+        return Client(address, set_as_default=False)
     except (OSError, TimeoutError, ValueError) as e:
         raise RobotFileError("--scheduler", "", f"cannot reach a Dask scheduler at {address} "
                              f"({type(e).__name__}: {str(e)[:200]})") from None
@@ -47,13 +48,35 @@ def slots(client) -> int:
 def run_on_cluster(address: str, packed, robot, a, isolation, hide, finished, retries: int = 1):
     """Send each packed submission to the cluster; call finished(path, name, outcome) as each
     result arrives (outcome: the rendered results, or the exception)."""
+    with _quiet_dask():
+        _run(address, packed, robot, a, isolation, hide, finished, retries)
+
+
+@contextlib.contextmanager
+def _quiet_dask():
+    """Dask logs every reconnection attempt with a traceback; the batch reports a lost
+    scheduler in one line of its own."""
+    import distributed  # noqa: F401  (its loggers exist once it is imported)
+    names = ["distributed"] + [n for n in logging.root.manager.loggerDict if n.startswith("distributed.")]
+    logs = [logging.getLogger(n) for n in names]
+    levels = [log.level for log in logs]
+    for log in logs:
+        log.setLevel(logging.CRITICAL + 1)
+    try:
+        yield
+    finally:
+        for log, level in zip(logs, levels):
+            log.setLevel(level)
+
+
+def _run(address, packed, robot, a, isolation, hide, finished, retries):
     from distributed import as_completed
     client = connect(address)
     batch = uuid.uuid4().hex[:8]
     try:
         robot_f, a_f = client.scatter([robot, a], broadcast=True, hash=False)
         pending = {}
-        window = as_completed([], with_results=False)
+        window = as_completed([], with_results=False, loop=client.loop)
         todo = iter(packed)
         number = itertools.count()
 
