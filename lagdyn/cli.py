@@ -18,6 +18,7 @@ COMMANDS = {
     "simulate": ("lagdyn.commands.simulate", "integrate the dynamics; write a CSV and plots"),
     "grade": ("lagdyn.commands.grade", "grade a student's dynamic model (.py or .ipynb)"),
     "grade-batch": ("lagdyn.commands.grade_batch", "grade a folder of submissions into a gradebook"),
+    "grade-bundle": ("lagdyn.commands.grade_bundle", "write a Gradescope autograder zip for an assignment"),
 }
 
 

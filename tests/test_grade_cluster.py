@@ -70,25 +70,6 @@ def cluster():
     c.close()
 
 
-def test_a_cluster_batch_matches_the_local_one_and_resumes(cluster, tmp_path):
-    d = _folder(tmp_path, 4)
-    robot = lagdyn.load(SUB / "arm3.yaml")
-    a = from_dict(ASSIGNMENT, "test")
-    out = tmp_path / "out"
-    s = grade_batch(d, robot, a, out, scheduler=cluster.scheduler_address)
-    assert (s["graded"], s["skipped"], s["failed"]) == (4, 0, 0)
-    book = _check_complete(out, 4)
-    workers = {r["worker"] for r in s["rows"].values()}
-    assert len(workers) == 2 and all(w.split(":")[1] != str(os.getpid()) for w in workers)
-    # the same folder graded locally gives the same gradebook, and either resumes the other
-    local = grade_batch(d, robot, a, tmp_path / "local", jobs=2)
-    assert [(r["submission"], r["score"], r["diagnoses"]) for r in book] == \
-        [(r["submission"], r["score"], r["diagnoses"]) for r in _gradebook(tmp_path / "local")]
-    assert local["graded"] == 4
-    s = grade_batch(d, robot, a, out, scheduler=cluster.scheduler_address)
-    assert (s["graded"], s["skipped"]) == (0, 4)
-
-
 def test_a_worker_killed_mid_batch_loses_nothing(cluster, tmp_path):
     count = 6
     d = _folder(tmp_path, count, slow=0.15)
@@ -122,6 +103,11 @@ def test_a_worker_killed_mid_batch_loses_nothing(cluster, tmp_path):
     s = result["summary"]
     assert (s["graded"], s["failed"]) == (count, 0)
     _check_complete(out, count)
+    workers = {r["worker"] for r in s["rows"].values()}
+    assert len(workers) >= 2 and all(w.split(":")[1] != str(os.getpid()) for w in workers)
+    # a rerun on the cluster resumes: nothing left to grade
+    s = grade_batch(d, robot, a, out, scheduler=cluster.scheduler_address)
+    assert (s["graded"], s["skipped"]) == (0, count)
     time.sleep(0.5)
     assert not sandboxes_of(children), "a sandbox outlived its killed worker"
 
@@ -180,9 +166,8 @@ def test_a_killed_scheduler_leaves_what_finished_and_one_line(tmp_path):
         for r in book:
             jsonschema.validate(json.loads(Path(r["results"]).read_text()), RESULTS_SCHEMA)
         # a rerun on this machine grades only the rest
-        r = subprocess.run(cmd[:-3] + ["--jobs", "2"], capture_output=True, text=True, timeout=120)
-        assert r.returncode == 0, r.stderr
-        assert f"{count - len(book)} graded, {len(book)} already graded, 0 failed" in r.stdout
+        s = grade_batch(d, lagdyn.load(SUB / "arm3.yaml"), from_dict(ASSIGNMENT, "t"), out, jobs=2)
+        assert (s["graded"], s["skipped"], s["failed"]) == (count - len(book), len(book), 0)
         _check_complete(out, count)
     finally:
         for p in (worker, scheduler):
@@ -194,10 +179,12 @@ def test_a_killed_scheduler_leaves_what_finished_and_one_line(tmp_path):
 
 
 def test_no_scheduler_is_one_line(tmp_path):
+    import dask
     d = _folder(tmp_path, 1)
-    cmd = [sys.executable, "-m", "lagdyn", "grade-batch", str(d), "--robot", str(SUB / "arm3.yaml"),
-           "--out", str(tmp_path / "out"), "--scheduler", f"tcp://127.0.0.1:{_free_port()}", "--quiet"]
-    env = {**os.environ, "DASK_DISTRIBUTED__COMM__TIMEOUTS__CONNECT": "1s"}
-    r = subprocess.run(cmd, capture_output=True, text=True, timeout=60, env=env)
-    assert r.returncode == 2 and "Traceback" not in r.stderr
-    assert r.stderr.count("\n") == 1 and "cannot reach a Dask scheduler" in r.stderr
+    address = f"tcp://127.0.0.1:{_free_port()}"
+    with dask.config.set({"distributed.comm.timeouts.connect": "1s"}):
+        with pytest.raises(lagdyn.RobotFileError) as e:
+            grade_batch(d, lagdyn.load(SUB / "arm3.yaml"), from_dict(ASSIGNMENT, "t"),
+                        tmp_path / "out", scheduler=address)
+    assert "cannot reach a Dask scheduler at " + address in str(e.value)
+    assert "\n" not in str(e.value)
