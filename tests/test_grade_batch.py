@@ -134,3 +134,145 @@ def test_stale_scratch_folders_are_swept(monkeypatch):
     assert not stale.exists() and fresh.exists() and live.exists()
     fresh.rmdir()
     live.rmdir()
+
+
+# -- outputs never meet inputs, whatever the names ----------------------------------------------
+from hypothesis import HealthCheck, given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+from lagdyn.grade.batch import OUTPUTS, check_layout, list_submissions, output_names  # noqa: E402
+
+_LIKE_OUTPUTS = st.sampled_from(["gradebook.csv", "summary.md", "summary.html", "results", "Results",
+                                 "GRADEBOOK.CSV", "a b.py", "a_b.py", "a~b.py", "x..y.py", "..",
+                                 "ñandú.py", "con", "a" * 250 + ".py"])
+_ANY_NAME = st.one_of(
+    _LIKE_OUTPUTS,
+    st.text(st.characters(blacklist_categories=("Cs",), blacklist_characters="/\0"), min_size=1, max_size=40),
+    st.binary(min_size=1, max_size=30).filter(lambda b: b"/" not in b and b"\0" not in b).map(os.fsdecode))
+
+
+def _component_ok(name: str) -> bool:
+    raw = os.fsencode(name)
+    return name not in ("", ".", "..") and b"/" not in raw and b"\0" not in raw and len(raw) <= 255
+
+
+@given(st.lists(_ANY_NAME, max_size=12, unique=True))
+@settings(max_examples=300, deadline=None)
+def test_output_names_are_safe_and_injective(names):
+    out = output_names(names)
+    assert set(out) == set(names)
+    folders = list(out.values())
+    assert len({f.casefold() for f in folders}) == len(folders)      # also on case-blind disks
+    for name, f in out.items():
+        assert _component_ok(f) and f.isascii(), (name, f)
+
+
+@given(names=st.lists(_ANY_NAME.filter(lambda n: _component_ok(n) and not n.startswith((".", "_"))),
+                      min_size=1, max_size=8, unique=True),
+       where=st.sampled_from(["beside", "inside_input", "input_inside_output"]))
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+def test_no_submission_name_or_placement_makes_outputs_meet_inputs(tmp_path_factory, names, where):
+    base = tmp_path_factory.mktemp("layout")
+    folder = base / "out" / "subs" if where == "input_inside_output" else base / "subs"
+    folder.mkdir(parents=True)
+    out = folder / "grades" if where == "inside_input" else base / "out"
+    for k, n in enumerate(names):
+        p = folder / n
+        try:
+            (p.mkdir() if k % 2 else p.write_text("x = 1\n"))
+        except OSError:                                              # a name the disk refuses
+            continue
+    if where == "inside_input" and (folder / "grades").exists() and not (folder / "grades").is_dir():
+        return
+    check_layout(folder, out)
+    out.mkdir(parents=True, exist_ok=True)
+    subs = list_submissions(folder, out)
+    assert out.resolve() not in {s.resolve() for s in subs}
+    folders = output_names([s.name for s in subs])
+    written = [out / o for o in OUTPUTS] + [out / "results" / folders[s.name] for s in subs]
+    for s in subs:
+        for w in written:
+            assert s.resolve() != w.resolve() and s.resolve() not in w.resolve().parents
+            assert w.resolve() not in s.resolve().parents
+
+
+def test_layouts_that_would_mix_inputs_and_outputs_are_one_line(tmp_path):
+    d = tmp_path / "subs"
+    (d / "alice").mkdir(parents=True)
+    for folder, out in ((d, d), (tmp_path / "o" / "results" / "x", tmp_path / "o"),
+                        (d, d / "alice" / "grades")):
+        folder.mkdir(parents=True, exist_ok=True)
+        with pytest.raises(lagdyn.RobotFileError) as e:
+            check_layout(folder, out)
+        assert "\n" not in str(e.value) and "--out" in str(e.value)
+    (tmp_path / "o2" / "gradebook.csv").mkdir(parents=True)          # a folder where a file goes
+    with pytest.raises(lagdyn.RobotFileError):
+        check_layout(d, tmp_path / "o2")
+
+
+def test_submissions_named_like_outputs_are_graded(arm3, tmp_path):
+    """A folder named gradebook.csv graded first (issue 13), and its relatives."""
+    d = tmp_path / "submissions"
+    d.mkdir()
+    correct = (SUB / "correct.py").read_text()
+    names = ["gradebook.csv", "summary.md", "summary.html", "results", "a b.py", "a_b.py", "A.py",
+             "a.py", "ñandú.py", "x..y.py", os.fsdecode(b"\xff\xfe.py")]
+    for n in names:
+        if n.endswith(".py"):
+            (d / n).write_text(correct)
+        else:
+            (d / n).mkdir()
+            (d / n / "entrega.py").write_text(correct)
+    a = from_dict({"samples": 2, "parts": ["gravity_vector"]}, "test")
+    out = d / "grades"                                # the output folder inside the input folder
+    s = grade_batch(d, arm3, a, out, jobs=2)
+    assert (s["graded"], s["failed"]) == (len(names), 0), s["rows"]
+    book = _gradebook(out)
+    assert len(book) == len(names) and all(float(r["score"]) == 20 for r in book.values())
+    assert len({r["results"] for r in book.values()}) == len(names)
+    assert "\\xff\\xfe.py" in book and "ñandú.py" in book
+    assert all((out / f).is_file() for f in ("gradebook.csv", "summary.md", "summary.html"))
+    s = grade_batch(d, arm3, a, out, jobs=2)           # the outputs are not taken for submissions
+    assert (s["graded"], s["skipped"]) == (0, len(names))
+
+
+# -- the class summary ---------------------------------------------------------------------------
+def test_the_class_summary_says_what_the_class_got_wrong(arm3, tmp_path):
+    import base64
+    import re
+    from lagdyn.grade.summary import write_summary
+    d = tmp_path / "submissions"
+    d.mkdir()
+    picks = {"ana.py": "correct.py", "ben.py": "correct.py", "carla.py": "wrong_gravity_sign.py",
+             "dani.py": "wrong_gravity_sign.py", "eva.py": "wrong_coriolis_factor.py",
+             "fer.py": "wrong_exception.py", "gil.py": "wrong_nan.py"}
+    for name, src in picks.items():
+        shutil.copy(SUB / src, d / name)
+    (d / "hugo.py").write_bytes(b"\0\0 not python")                 # cannot be read
+    a = from_dict({"samples": 3}, "test")
+    out = tmp_path / "out"
+    s = grade_batch(d, arm3, a, out, jobs=2)
+    assert s["graded"] == 8
+    summary = (out / "summary.md").read_text()
+    assert "8 submissions, robot arm3" in summary
+    row = next(l for l in summary.splitlines() if l.startswith("| gravity\\_sign |"))
+    assert row.split("|")[3].strip() == "2" and "G has the wrong sign" in row
+    assert re.search(r"\| coriolis\\_factor \| L8 \| 1 \|", summary)
+    failed = summary.split("## Submissions that failed to run")[1]
+    for name in ("fer.py", "gil.py", "hugo.py"):
+        assert name in failed
+    for name in ("ana.py", "carla.py", "eva.py"):
+        assert name not in failed
+    assert "| gravity\\_vector | " in summary                      # the per-part table
+    html = (out / "summary.html").read_text()
+    pngs = re.findall(r'src="data:image/png;base64,([^"]+)"', html)
+    assert len(pngs) == 2 and all(base64.b64decode(p).startswith(b"\x89PNG") for p in pngs)
+    assert "<script" not in html
+    # the same class in Spanish
+    rows = s["rows"]
+    data = {n: json.loads(Path(r["results"]).read_text()) for n, r in rows.items()}
+    es = from_dict({"samples": 3, "language": "es"}, "test")
+    write_summary(tmp_path / "es", rows, data, es, "arm3") if (tmp_path / "es").mkdir() is None else None
+    text = (tmp_path / "es" / "summary.md").read_text()
+    assert "Qué ha fallado en la clase" in text and "G tiene el signo cambiado" in text
+    assert "Entregas que no llegaron a ejecutarse bien" in text

@@ -319,6 +319,9 @@ def _packed(todo, robot, a, finished):
             except Exception as e:             # the grader's own failure
                 finished(s, name, e)
             continue
+        except Exception as e:                 # the grader's own failure: this row only
+            finished(s, name, e)
+            continue
         yield s, name, job
 
 

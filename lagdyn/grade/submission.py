@@ -56,7 +56,7 @@ def read_submission(path, entry_names=(), functions=()) -> Submission:
     cells = _notebook_cells(data, entry) if kind == "ipynb" else [{"source": _text(data, entry), "label": None}]
     h = hashlib.sha256()
     for name in sorted(files):
-        h.update(name.encode() + b"\0" + hashlib.sha256(files[name]).digest())
+        h.update(name.encode("utf-8", "surrogateescape") + b"\0" + hashlib.sha256(files[name]).digest())
     return Submission(path=path, kind=kind, entry=entry, cells=cells, files=files,
                       sha256=h.hexdigest(), skipped=skipped)
 
