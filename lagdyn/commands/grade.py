@@ -63,5 +63,6 @@ def run(args) -> int:
     write_results(report, results, feedback)
     if not args.quiet:
         print_summary(report)
-        print(f"wrote {results} and {feedback}")
+        from lagdyn.grade.messages import text
+        print(text("feedback.wrote", a.language, results=results, feedback=feedback))
     return 0

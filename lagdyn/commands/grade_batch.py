@@ -48,7 +48,8 @@ def run(args) -> int:
         print(f"lagdyn: {e}", file=sys.stderr)
         return 1
     if not args.quiet:
-        print(f"{summary['graded']} graded, {summary['skipped']} already graded, "
-              f"{summary['failed']} failed; gradebook: {summary['gradebook']} "
-              f"(wall {summary['wall']:.1f} s, CPU {summary['cpu']:.1f} s)")
+        from lagdyn.grade.messages import text
+        print(text("feedback.batch_done", a.language, graded=summary["graded"],
+                   skipped=summary["skipped"], failed=summary["failed"], gradebook=summary["gradebook"],
+                   wall=f"{summary['wall']:.1f}", cpu=f"{summary['cpu']:.1f}"))
     return 0 if summary["failed"] == 0 else 1

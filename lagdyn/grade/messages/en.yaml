@@ -174,6 +174,8 @@ feedback:                   # results.json, feedback.md and the terminal
   term_samples: samples
   term_diagnosis: diagnosis
   term_total: "total {score} / {max_score}   ({seconds} s, isolation: {level})"
+  batch_done: "{graded} graded, {skipped} already graded, {failed} failed; gradebook: {gradebook} (wall {wall} s, CPU {cpu} s)"
+  wrote: "wrote {results} and {feedback}"
   grader_failed: "The grader could not grade this submission ({error}). This is not a mistake in your code: your instructor has been told."
 
 summary:                    # the class summary of grade-batch (summary.md, summary.html)

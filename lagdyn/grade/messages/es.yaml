@@ -174,6 +174,8 @@ feedback:
   term_samples: muestras
   term_diagnosis: diagnóstico
   term_total: "total {score} / {max_score}   ({seconds} s, aislamiento: {level})"
+  batch_done: "{graded} corregidas, {skipped} ya corregidas antes, {failed} fallidas; libro de notas: {gradebook} (tiempo {wall} s, CPU {cpu} s)"
+  wrote: "escritos {results} y {feedback}"
   grader_failed: "El corrector no ha podido corregir esta entrega ({error}). No es un error de tu código: se ha avisado a tu profesor."
 
 summary:
