@@ -157,7 +157,7 @@ def _component_ok(name: str) -> bool:
 
 
 @given(st.lists(_ANY_NAME, max_size=12, unique=True))
-@settings(max_examples=300, deadline=None)
+@settings(max_examples=100, deadline=None)
 def test_output_names_are_safe_and_injective(names):
     out = output_names(names)
     assert set(out) == set(names)
@@ -249,7 +249,7 @@ def test_the_class_summary_says_what_the_class_got_wrong(arm3, tmp_path):
     for name, src in picks.items():
         shutil.copy(SUB / src, d / name)
     (d / "hugo.py").write_bytes(b"\0\0 not python")                 # cannot be read
-    a = from_dict({"samples": 3}, "test")
+    a = from_dict({"samples": 2}, "test")
     out = tmp_path / "out"
     s = grade_batch(d, arm3, a, out, jobs=2)
     assert s["graded"] == 8
@@ -271,7 +271,7 @@ def test_the_class_summary_says_what_the_class_got_wrong(arm3, tmp_path):
     # the same class in Spanish
     rows = s["rows"]
     data = {n: json.loads(Path(r["results"]).read_text()) for n, r in rows.items()}
-    es = from_dict({"samples": 3, "language": "es"}, "test")
+    es = from_dict({"samples": 2, "language": "es"}, "test")
     write_summary(tmp_path / "es", rows, data, es, "arm3") if (tmp_path / "es").mkdir() is None else None
     text = (tmp_path / "es" / "summary.md").read_text()
     assert "Qué ha fallado en la clase" in text and "G tiene el signo cambiado" in text

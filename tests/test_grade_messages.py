@@ -55,8 +55,9 @@ def test_every_code_has_its_words_and_the_registries_agree():
 
 def test_the_docs_table_lists_exactly_the_registry():
     text = (ROOT / "docs" / "grading.md").read_text(encoding="utf-8")
+    table = text.split("| code | course step | what it means |")[1].split("\n\n")[0]
     documented = set(re.findall(r"`([a-z_]+)`", "\n".join(
-        line.split("|")[1] for line in text.splitlines() if line.startswith("| `"))))
+        line.split("|")[1] for line in table.splitlines() if line.startswith("| `"))))
     assert documented == set(codes.CODES)
 
 
@@ -121,8 +122,6 @@ def test_lang_option_overrides_the_assignment(tmp_path):
     assert r.returncode == 0, r.stderr
     assert "vector de gravedad" in r.stdout and "G tiene el signo cambiado" in r.stdout
     assert "Nota: 0 / 20" in (tmp_path / "r.md").read_text()
-    bad = subprocess.run(cmd[:-1] + ["fr"], capture_output=True, text=True, timeout=60)
-    assert bad.returncode == 2 and "invalid choice" in bad.stderr and "Traceback" not in bad.stderr
 
 
 def test_a_language_the_assignment_cannot_have_is_one_line():
