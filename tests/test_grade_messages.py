@@ -37,6 +37,15 @@ def test_catalogues_hold_the_same_keys_and_placeholders():
             s.format(**{f: "x" for f in _fields(s)})             # a valid format string
 
 
+def test_every_key_the_code_asks_for_is_in_the_catalogues():
+    used = set()
+    for f in [*(ROOT / "lagdyn" / "grade").rglob("*.py"), *(ROOT / "lagdyn" / "commands").glob("grade*.py")]:
+        used |= set(re.findall(r"""\btext\(\s*["']([a-z_]+\.[a-z_.]+)["']""", f.read_text(encoding="utf-8")))
+    assert len(used) > 40
+    for lang in messages.LANGUAGES:
+        assert used <= set(messages.catalogue(lang)), (lang, used - set(messages.catalogue(lang)))
+
+
 def test_every_code_has_its_words_and_the_registries_agree():
     for lang in messages.LANGUAGES:
         cat = messages.catalogue(lang)

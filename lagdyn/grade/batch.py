@@ -69,7 +69,7 @@ def check_layout(folder: Path, out: Path) -> None:
                              "found a file: move it away or give --out another folder")
     if f in o.parents:
         top = f / o.relative_to(f).parts[0]           # the entry of `folder` holding the outputs
-        if top != o:
+        if top != o and not top.name.startswith((".", "_")):     # ... and it is a submission
             raise RobotFileError(str(out), "", f"the output folder lies inside the submission "
                                  f"'{display_name(top.name)}': give --out another folder")
 
@@ -298,8 +298,8 @@ def grade_batch(folder: Path, robot, a: Assignment, out: Path, jobs: int = 1,
               "rows": rows, "not_graded": len(todo) - counts["graded"] - counts["failed"]}
     if summary:
         from .summary import write_summary
-        result["summary"] = [str(p) for p in write_summary(out, rows, data_of, a, robot_name or
-                                                           getattr(robot, "name", ""))]
+        result["summary"] = [str(p) for p in write_summary(
+            out, rows, data_of, a, getattr(robot, "name", None) or robot_name or "")]
     if lost is not None:
         raise SchedulerLost(f"{lost}: {result['graded']} graded in this run and written to "
                             f"{gradebook}, {result['not_graded']} not graded; run the same "
