@@ -27,6 +27,9 @@ from lagdyn.grade.sandbox import PRIVATE_DIRS
 SUB = Path(__file__).parent / "submissions"
 REPO = Path(__file__).parent.parent
 MARKER = "SECRET-MARKER-7f3a"
+# thorough: a cold kernel cache (setup.sh compiles everything, ~20 s); ci: the checkout's cache,
+# so that "no student's run compiles" holds but does not show the warm-up fills an empty cache
+COLD = os.environ.get("LAGDYN_HYPOTHESIS") == "thorough"
 
 
 def _public_base() -> Path:
@@ -50,6 +53,8 @@ def autograder():
         env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(REPO), os.environ.get("PYTHONPATH", "")]),
                "LAGDYN_AUTOGRADER_ROOT": str(base / "autograder"),
                "LAGDYN_AUTOGRADER_PYTHON": sys.executable}
+        if COLD:                                  # setup.sh must compile every kernel itself
+            env["NUMBA_CACHE_DIR"] = str(base / "numba-cache")
         zip_path = base / "autograder.zip"
         r = subprocess.run([sys.executable, "-m", "lagdyn", "grade-bundle", "--robot",
                             str(SUB / "arm3.yaml"), "--assignment", str(assignment), "--out",
@@ -109,14 +114,15 @@ def _grade(root, env, source: str) -> dict:
     return data
 
 
-def _kernel_cache() -> dict:
-    pkg = Path(lagdyn.__file__).parent
-    return {str(p): p.stat().st_mtime_ns for p in pkg.rglob("*") if p.suffix in (".nbi", ".nbc")}
+def _kernel_cache(env) -> dict:
+    where = Path(env["NUMBA_CACHE_DIR"]) if COLD else Path(lagdyn.__file__).parent
+    return {str(p): p.stat().st_mtime_ns for p in where.rglob("*") if p.suffix in (".nbi", ".nbc")}
 
 
 def test_run_autograder_grades_correct_and_wrong_submissions(autograder):
     root, env = autograder
-    cache = _kernel_cache()
+    cache = _kernel_cache(env)
+    assert cache, "no compiled kernel in the cache after setup.sh"
     data = _grade(root, env, (SUB / "correct.py").read_text())
     assert data["score"] == 60 and data["execution_time"] > 0
     assert [t["max_score"] for t in data["tests"]] == [25, 20, 15]
@@ -130,7 +136,7 @@ def test_run_autograder_grades_correct_and_wrong_submissions(autograder):
     assert [t["score"] for t in data["tests"]] == [25, 0, 0]
     assert {d["code"] for d in data["extra_data"]["diagnoses"]} == {"gravity_sign"}
     assert "G tiene el signo cambiado" in data["tests"][1]["output"]
-    assert _kernel_cache() == cache, "a student's run compiled lagdyn's kernels"
+    assert _kernel_cache(env) == cache, "a student's run compiled lagdyn's kernels"
 
 
 def test_the_submission_cannot_read_the_bundle(autograder):
