@@ -142,7 +142,7 @@ from hypothesis import strategies as st  # noqa: E402
 
 from lagdyn.grade.batch import OUTPUTS, check_layout, list_submissions, output_names  # noqa: E402
 
-_LIKE_OUTPUTS = st.sampled_from(["gradebook.csv", "summary.md", "summary.html", "results", "Results",
+_LIKE_OUTPUTS = st.sampled_from(["grades", "gradebook.csv", "summary.md", "summary.html", "results", "Results",
                                  "GRADEBOOK.CSV", "a b.py", "a_b.py", "a~b.py", "x..y.py", "..",
                                  "ñandú.py", "con", "a" * 250 + ".py"])
 _ANY_NAME = st.one_of(
@@ -157,7 +157,6 @@ def _component_ok(name: str) -> bool:
 
 
 @given(st.lists(_ANY_NAME, max_size=12, unique=True))
-@settings(max_examples=100, deadline=None)
 def test_output_names_are_safe_and_injective(names):
     out = output_names(names)
     assert set(out) == set(names)
@@ -170,7 +169,7 @@ def test_output_names_are_safe_and_injective(names):
 @given(names=st.lists(_ANY_NAME.filter(lambda n: _component_ok(n) and not n.startswith((".", "_"))),
                       min_size=1, max_size=8, unique=True),
        where=st.sampled_from(["beside", "inside_input", "input_inside_output"]))
-@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@settings(suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])
 def test_no_submission_name_or_placement_makes_outputs_meet_inputs(tmp_path_factory, names, where):
     base = tmp_path_factory.mktemp("layout")
     folder = base / "out" / "subs" if where == "input_inside_output" else base / "subs"
@@ -182,7 +181,10 @@ def test_no_submission_name_or_placement_makes_outputs_meet_inputs(tmp_path_fact
             (p.mkdir() if k % 2 else p.write_text("x = 1\n"))
         except OSError:                                              # a name the disk refuses
             continue
-    if where == "inside_input" and (folder / "grades").exists() and not (folder / "grades").is_dir():
+    if where == "inside_input" and (folder / "grades").exists() and \
+            not (out.is_dir() and not any(out.iterdir())):
+        with pytest.raises(lagdyn.RobotFileError):   # a submission named like --out is not taken for it
+            check_layout(folder, out)
         return
     check_layout(folder, out)
     out.mkdir(parents=True, exist_ok=True)

@@ -53,6 +53,8 @@ IN_FLIGHT_PER_SLOT = 4           # submissions packed and queued per worker slot
 def check_layout(folder: Path, out: Path) -> None:
     """One-line errors for an output folder that would mix with the submissions."""
     f, o = folder.resolve(), out.resolve()
+    if o.exists() and not o.is_dir():
+        raise RobotFileError(str(out), "", "expected an output folder, found a file")
     if f == o:
         raise RobotFileError(str(out), "", "the output folder is the submissions folder: give --out "
                              "another folder (a new subfolder is fine)")
@@ -69,6 +71,11 @@ def check_layout(folder: Path, out: Path) -> None:
                              "found a file: move it away or give --out another folder")
     if f in o.parents:
         top = f / o.relative_to(f).parts[0]           # the entry of `folder` holding the outputs
+        if top == o and o.is_dir() and any(o.iterdir()) and not (o / GRADEBOOK).exists() \
+                and not (o / RESULTS).exists() and not o.name.startswith((".", "_")):
+            raise RobotFileError(str(out), "", "the output folder is an entry of the submissions "
+                                 "folder that holds files but no earlier grades (a submission?): "
+                                 "give --out a new or an earlier output folder")
         if top != o and not top.name.startswith((".", "_")):     # ... and it is a submission
             raise RobotFileError(str(out), "", f"the output folder lies inside the submission "
                                  f"'{display_name(top.name)}': give --out another folder")
