@@ -5,21 +5,19 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import codes
+from . import codes, messages
 from .assignment import Part
+from .codes import STRUCTURAL
 from .grades import Diagnosis
 
-STRUCTURAL = ("missing_function", "blocked_import", "exception", "timeout", "memory", "crash",
-              "protocol", "wrong_type", "wrong_shape", "nan")
 EXPLAINS = 0.9          # a mistake must reproduce this share of the failing and of all samples
 PIECES = ("inertia_matrix", "coriolis", "gravity_vector")
 BUILT_FROM_PIECES = ("inverse_dynamics", "forward_dynamics", "euler_step")
 
 
 def shape_words(part: Part, n: int) -> str:
-    return {"inertia_matrix": f"a {n}×{n} matrix",
-            "euler_step": f"a pair (q_next, qd_next) of {n} values each"}.get(
-        part.key, f"a vector of {n} values")
+    return messages.text({"inertia_matrix": "shape.matrix", "euler_step": "shape.pair"}.get(
+        part.key, "shape.vector"), n=n)
 
 
 def _err(y, r) -> float:
@@ -28,13 +26,13 @@ def _err(y, r) -> float:
 
 
 def missing_function(part: Part, load_errors) -> Diagnosis:
-    names = " or ".join(f"`{f}`" for f in part.functions)
-    msg = f"No function {names} is defined"
+    names = messages.text("diagnosis.or").join(f"`{f}`" for f in part.functions)
+    msg = messages.text("diagnosis.no_function", names=names)
     if load_errors:
         e = load_errors[0]
-        msg += (f"; the code stopped with {e['type']}: {e['message']}"
-                f"{' (' + e['where'] + ')' if e.get('where') else ''} before defining it")
-    return Diagnosis(part.key, "missing_function", msg, "contract")
+        msg += messages.text("diagnosis.stopped_before", type=e["type"], message=e["message"],
+                             where=" (" + e["where"] + ")" if e.get("where") else "")
+    return Diagnosis(part.key, "missing_function", msg, codes.step("missing_function"))
 
 
 def diagnose(part, robot, ev, expected, got, problems, failing, scale, tol, catalogue):
@@ -57,10 +55,12 @@ def structural(part: Part, n: int, problems) -> list[Diagnosis]:
         if code in problems:
             items = problems[code]
             s, msg = items[0]
-            count = f" ({len(items)} of {B} samples)" if len(items) > 1 else ""
+            count = messages.text("diagnosis.count", count=len(items), total=B) \
+                if len(items) > 1 else ""
             msg = msg if msg.endswith((".", ")", "!", "?")) else msg + "."
-            out.append(Diagnosis(part.key, code, f"{codes.title(code)}{count}: {msg}"
-                                 + _advice_suffix(code, part, n), codes.step(code)))
+            out.append(Diagnosis(part.key, code, messages.text(
+                "diagnosis.structural", title=codes.title(code), count=count, message=msg)
+                + _advice_suffix(code, part, n), codes.step(code)))
     return out
 
 
@@ -69,10 +69,10 @@ def not_symmetric(part: Part, got, tol) -> list[Diagnosis]:
     if not asym:
         return []
     s = asym[0]
-    return [Diagnosis(part.key, "not_symmetric",
-                      f"{codes.title('not_symmetric')} in {len(asym)} of {part.samples} samples "
-                      f"(max |M − Mᵀ| = {_err(got[s], got[s].T):.3g}). " + codes.advice("not_symmetric"),
-                      "L6")]
+    return [Diagnosis(part.key, "not_symmetric", messages.text(
+        "diagnosis.not_symmetric", title=codes.title("not_symmetric"), count=len(asym),
+        total=part.samples, error=f"{_err(got[s], got[s].T):.3g}",
+        advice=codes.advice("not_symmetric")), codes.step("not_symmetric"))]
 
 
 def _advice_suffix(code, part, n):
@@ -122,22 +122,22 @@ def _mistake(part, robot, code, variant, agree) -> Diagnosis:
     fmt = {}
     if code == "dh_convention":
         std = robot.kind == "dh"
-        fmt = {"convention": "standard DH" if std else "modified DH",
+        fmt = {"convention": messages.text("dh.standard" if std else "dh.modified"),
                "formula": "Rz(θ_i) Tz(d_i) Tx(a_i) Rx(α_i)" if std else
                "Rx(α_{i-1}) Tx(a_{i-1}) Rz(θ_i) Tz(d_i)"}
-    return Diagnosis(part.key, code, f"{codes.title(code)}: your values match the model with "
-                     f"{variant.label} ({agree} of {part.samples} samples). "
-                     f"{codes.advice(code, **fmt)}", codes.step(code))
+    return Diagnosis(part.key, code, messages.text(
+        "diagnosis.match", title=codes.title(code), label=messages.variant_label(variant, robot),
+        agree=agree, total=part.samples, advice=codes.advice(code, **fmt)), codes.step(code))
 
 
 def _mismatch(part, robot, expected, got, failing, tol, nearest) -> Diagnosis:
     where = localise(part, expected, got, failing, tol)
-    msg = (f"{codes.title('mismatch')} in {len(failing)} of {part.samples} samples{where}. "
-           f"{codes.advice('mismatch')}")
+    msg = messages.text("diagnosis.mismatch", title=codes.title("mismatch"), count=len(failing),
+                        total=part.samples, where=where, advice=codes.advice("mismatch"))
     if nearest is not None:
-        msg += (f" The nearest known mistake is {nearest.label} ({', '.join(nearest.codes)}), "
-                "but it does not explain the values fully: maybe two mistakes together.")
-    return Diagnosis(part.key, "mismatch", msg, "")
+        msg += messages.text("diagnosis.nearest", label=messages.variant_label(nearest, robot),
+                             codes=", ".join(nearest.codes))
+    return Diagnosis(part.key, "mismatch", msg, codes.step("mismatch"))
 
 
 def localise(part, expected, got, failing, tol) -> str:
@@ -152,19 +152,20 @@ def localise(part, expected, got, failing, tol) -> str:
     elif part.key == "euler_step":
         names = [f"{'q' if r == 0 else 'q̇'}{j + 1}(t+Δt)" for r, j in idx]
     else:
-        names = [f"joint {i[0] + 1}" for i in idx]
-    more = f" and {len(names) - 8} more" if len(names) > 8 else ""
-    return f" (entries that differ: {', '.join(names[:8])}{more})"
+        names = [messages.text("diagnosis.joint", i=i[0] + 1) for i in idx]
+    more = messages.text("diagnosis.more", count=len(names) - 8) if len(names) > 8 else ""
+    return messages.text("diagnosis.entries", names=", ".join(names[:8]), more=more)
 
 
 def point_to_the_pieces(parts):
     """τ, q̈ and the Euler step are built from M, C and G: when they match no known mistake,
     say what the parts for M, C and G found."""
-    found = [(p.name, d.code) for p in parts if p.key in PIECES
+    found = [(messages.part_name(p.key, p.name), d.code) for p in parts if p.key in PIECES
              for d in p.diagnoses if d.code != "mismatch"]
     if not found:
         return
-    hint = " Fix the pieces first: " + "; ".join(f"{name} has {code}" for name, code in found) + "."
+    hint = messages.text("diagnosis.fix_pieces", found="; ".join(
+        messages.text("diagnosis.piece", part=name, code=code) for name, code in found))
     for p in parts:
         if p.key in BUILT_FROM_PIECES:
             for d in p.diagnoses:

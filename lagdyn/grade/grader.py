@@ -20,8 +20,10 @@ import numpy as np
 from .. import __version__, fast
 from ..errors import RobotFileError
 from ..model import Robot
+from . import codes, messages
 from .assignment import Assignment, Part, default_assignment
-from .diagnosis import STRUCTURAL, point_to_the_pieces
+from .codes import STRUCTURAL
+from .diagnosis import point_to_the_pieces
 from .grades import Diagnosis, PartResult, Report
 from .scoring import PART_ARGS, conform, expected_shape, score_part
 from .session import Session
@@ -37,6 +39,7 @@ PART_INDEX = {k: i for i, k in enumerate(PART_ARGS)}
 MAX_STUDENT_DOF = 12
 
 
+@messages.speaking_assignment
 def grade(submission, robot: Robot | None, assignment: Assignment | None = None, *,
           isolation: str = "auto", seed: int | None = None, hide=()) -> Report:
     """Grade the .py/.ipynb file or folder `submission` against `robot`'s model."""
@@ -56,15 +59,15 @@ def grade(submission, robot: Robot | None, assignment: Assignment | None = None,
     finally:
         session.close()
     point_to_the_pieces(parts)
-    skipped = [f"left out {len(sub.skipped)} link(s) or special file(s): "
-               f"{', '.join(sub.skipped[:5])}"] if sub.skipped else []
+    notes = [messages.text("diagnosis.left_out", count=len(sub.skipped),
+                           names=", ".join(sub.skipped[:5]))] if sub.skipped else []
     return Report(title=a.title, submission=str(submission), entry=sub.entry, kind=sub.kind,
                   sha256=sub.sha256, robot=robot.name, grading_key=grading_key(sub.sha256, a, robot),
                   parts=parts, load_errors=session.load_errors, notes=session.notes,
                   printed=session.printed, isolation=session.isolation,
                   execution_time=time.monotonic() - t0, seed=seed if a.record_seed else None,
-                  messages=skipped + session.messages, visibility=a.visibility,
-                  show_expected=a.show_expected)
+                  messages=notes + session.messages, visibility=a.visibility,
+                  show_expected=a.show_expected, language=a.language)
 
 
 def _grade_part(part: Part, robot: Robot, seed: int, session: Session, catalogue, a) -> PartResult:
@@ -141,9 +144,9 @@ def make_inputs(robot: Robot, part: Part, seed: int) -> dict:
 def _unreadable(path, robot, a: Assignment, message: str, t0) -> Report:
     parts = [PartResult(key=p.key, name=p.name, weight=p.weight, score=0.0, passed=0,
                         total=p.samples, function=None,
-                        diagnoses=[Diagnosis(p.key, "unreadable", message, "contract")])
+                        diagnoses=[Diagnosis(p.key, "unreadable", message, codes.step("unreadable"))])
              for p in a.parts]
     return Report(title=a.title, submission=path, entry="", kind="", sha256="",
                   robot=getattr(robot, "name", ""), grading_key="", parts=parts,
                   execution_time=time.monotonic() - t0, messages=[message],
-                  visibility=a.visibility, show_expected=a.show_expected)
+                  visibility=a.visibility, show_expected=a.show_expected, language=a.language)

@@ -11,7 +11,7 @@ import sys
 
 import numpy as np
 
-from . import diagnosis
+from . import codes, diagnosis, messages
 from .assignment import Part
 from .grades import PartResult
 
@@ -79,15 +79,17 @@ def _read_answer(part, n, inputs, r, fn, shape):
     if part.key == "coriolis" and fn == part.matrix_function:
         y2 = conform(y, (n, n))
         if y2 is None:
-            return "wrong_shape", f"{fn} returned shape {tuple(y.shape)}, expected a {n}×{n} matrix"
+            return "wrong_shape", messages.text("diagnosis.matrix_shape", function=fn,
+                                                shape=tuple(y.shape), n=n)
         with np.errstate(all="ignore"):
             y = y2 @ inputs["qd"][r.index]
     y2 = conform(y, shape, flat=part.key == "euler_step")
     if y2 is None:
-        return "wrong_shape", (f"returned shape {tuple(y.shape)}, expected "
-                               f"{diagnosis.shape_words(part, n)} (shape {shape})")
+        return "wrong_shape", messages.text("diagnosis.wrong_shape", shape=tuple(y.shape),
+                                            words=diagnosis.shape_words(part, n), expected=shape)
     if not np.all(np.isfinite(y2)):
-        return "nan", f"{int(np.sum(~np.isfinite(y2)))} of {y2.size} values are NaN or infinite"
+        return "nan", messages.text("diagnosis.nan", count=int(np.sum(~np.isfinite(y2))),
+                                    size=y2.size)
     return None, y2
 
 
@@ -138,7 +140,7 @@ def worst_sample(part, inputs, expected, got, ratio, failing, problems, show_exp
         if show_expected:
             w["expected"] = _shown(expected[s])
         return w
-    for code in diagnosis.STRUCTURAL:
+    for code in codes.STRUCTURAL:
         if code in problems:
             s, msg = problems[code][0]
             return {"sample": s + 1, "inputs": {k: _shown(inputs[k][s]) for k in args},
