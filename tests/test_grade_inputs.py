@@ -271,7 +271,7 @@ def test_a_bad_student_robot_costs_only_its_row(tmp_path):
     rows = summary["rows"]
     assert rows["good"]["percent"] == 100.0
     for name in BAD_ROBOTS:
-        data = json.loads((out / name / "results.json").read_text())
+        data = json.loads((out / "results" / name / "results.json").read_text())
         jsonschema.validate(data, RESULTS_SCHEMA)
         assert data["score"] == 0 and rows[name]["diagnoses"] == "unreadable", name
         message = data["extra_data"]["diagnoses"][0]["message"]
