@@ -54,8 +54,8 @@ def test_every_code_has_its_words_and_the_registries_agree():
             assert c.kind in codes.KINDS
     assert codes.MODEL_CODES == {c for c, v in codes.CODES.items() if v.kind == "model"}
     assert set(codes.STRUCTURAL) == {c for c, v in codes.CODES.items() if v.kind == "structural"}
-    from lagdyn.grade import grader
-    assert grader.STRUCTURAL is codes.STRUCTURAL
+    from lagdyn.grade import diagnosis, grader
+    assert grader.STRUCTURAL is codes.STRUCTURAL and diagnosis.STRUCTURAL is codes.STRUCTURAL
     # every mistake the variants can report is a model code, for DH, modified DH and URDF robots
     for robot in (lagdyn.load(SUB / "arm3.yaml"), lagdyn.load("puma560_mdh")):
         for v in variants(robot):
@@ -137,3 +137,32 @@ def test_a_language_the_assignment_cannot_have_is_one_line():
     with pytest.raises(lagdyn.RobotFileError) as e:
         from_dict({"language": "fr"}, "a.yaml")
     assert e.value.where == "language" and "en, es" in str(e.value)
+
+
+def test_the_sandbox_and_the_readers_speak_the_assignment_language(tmp_path):
+    """What the sandbox (a call that took too long, a malformed frame), the submission reader
+    and the reader of a student's robot file say reaches the student: in the feedback's
+    language too."""
+    from lagdyn.grade import channel
+    from lagdyn.grade.failures import SandboxFailure
+    with messages.speaking("es"), pytest.raises(SandboxFailure) as e:
+        channel.read({"type": "result", "i": "x", "ok": True, "t": 0.0}, ("result",))
+    assert e.value.code == "protocol" and "mensaje 'result' mal formado" in e.value.message
+    arm3 = lagdyn.load(SUB / "arm3.yaml")
+    es = {"samples": 1, "language": "es", "parts": ["coriolis"],
+          "limits": {"call_seconds": 1.5, "load_seconds": 20, "total_seconds": 60}}
+    d = grade(SUB / "wrong_timeout.py", arm3, from_dict(es, "t")).diagnoses[0]
+    assert d.code == "timeout" and "sin respuesta en 1.5 s en coriolis_vector (muestra 1)" in d.message
+    latin = tmp_path / "latin1.py"
+    latin.write_bytes("x = 'é'\n".encode("latin-1"))
+    d = grade(latin, arm3, from_dict(es, "t")).diagnoses[0]
+    assert d.code == "unreadable" and d.message == "latin1.py: no es texto UTF-8"
+    folder = tmp_path / "own"
+    folder.mkdir()
+    for f in (SUB / "own_robot").iterdir():
+        (folder / f.name).write_bytes(f.read_bytes())
+    (folder / "robot.yaml").write_text("joints: [\n")
+    d = grade(folder, None, from_dict({**es, "student_robot": "robot.yaml"}, "t")).diagnoses[0]
+    assert d.code == "unreadable" and "own/robot.yaml" in d.message and "no es YAML válido" in d.message
+    leaked = [s for s in _english_sentences() if s in d.message]
+    assert not leaked, leaked

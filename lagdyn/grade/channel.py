@@ -15,6 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import messages
 from .failures import SandboxFailure
 
 MAGIC = b"LDG1"
@@ -56,10 +57,10 @@ def encode(header: dict, payload: bytes = b"") -> bytes:
 def lengths(head: bytes) -> tuple[int, int]:
     """(header length, payload length) from the 12 bytes that open a frame."""
     if head[:4] != MAGIC:
-        raise SandboxFailure("protocol", "the submission wrote to the grader's channel")
+        raise SandboxFailure("protocol", messages.text("sandbox.wrote_to_channel"))
     hlen, plen = HEAD.unpack(head[4:])
     if hlen > MAX_HEADER or plen > MAX_PAYLOAD:
-        raise SandboxFailure("protocol", "oversized message on the grader's channel")
+        raise SandboxFailure("protocol", messages.text("sandbox.oversized"))
     return hlen, plen
 
 
@@ -68,9 +69,9 @@ def decode(raw: bytes) -> dict:
     try:
         header = json.loads(raw.decode("utf-8"))
     except (UnicodeDecodeError, ValueError, RecursionError):
-        raise SandboxFailure("protocol", "unreadable message on the grader's channel") from None
+        raise SandboxFailure("protocol", messages.text("sandbox.unreadable")) from None
     if not isinstance(header, dict) or not isinstance(header.get("type"), str):
-        raise SandboxFailure("protocol", "unreadable message on the grader's channel")
+        raise SandboxFailure("protocol", messages.text("sandbox.unreadable"))
     return header
 
 
@@ -186,12 +187,12 @@ def read(header: dict, expected: tuple[str, ...]) -> dict:
     """The header checked against its frame type's schema; the type must be `expected`."""
     kind = header.get("type")
     if kind not in expected:
-        raise SandboxFailure("protocol", "unexpected message from the submission's process")
+        raise SandboxFailure("protocol", messages.text("sandbox.unexpected"))
     try:
         return FRAMES[kind](header)
     except _Bad:
-        raise SandboxFailure("protocol", f"the submission's process sent a malformed "
-                             f"'{kind}' message (a field of the wrong type or out of range)") from None
+        raise SandboxFailure("protocol", messages.text("sandbox.malformed_frame",
+                                                       kind=kind)) from None
 
 
 # -- the two answers the grader acts on ---------------------------------------------------
@@ -205,18 +206,16 @@ def ready(h: dict, functions, level: str) -> Ready:
 def result(h: dict, payload: bytes, index: int) -> CallResult:
     """One sample's answer: float64 values of a consistent shape, or why there are none."""
     if h["i"] != index:
-        raise SandboxFailure("protocol", "the submission wrote to the grader's channel "
-                             "(malformed or out-of-order answer)")
+        raise SandboxFailure("protocol", messages.text("sandbox.out_of_order"))
     if h["ok"]:
         shape = h.get("shape")
         if shape is None or any(d > MAX_DIM for d in shape) or \
                 math.prod(shape) * 8 != len(payload) or set(h) - {"type", "i", "ok", "shape", "t"}:
-            raise SandboxFailure("protocol", "answer with an inconsistent shape")
+            raise SandboxFailure("protocol", messages.text("sandbox.inconsistent_shape"))
         value = np.frombuffer(payload, dtype="<f8").reshape(shape).astype(float)
         return CallResult(index=index, ok=True, value=value, seconds=h["t"])
     if "kind" not in h or "message" not in h or "shape" in h or payload:
-        raise SandboxFailure("protocol", "the submission wrote to the grader's channel "
-                             "(malformed answer)")
+        raise SandboxFailure("protocol", messages.text("sandbox.malformed_answer"))
     name, msg = h.get("type_name", ""), h["message"]
     return CallResult(index=index, ok=False, kind=h["kind"], message=f"{name}: {msg}" if name else msg,
                       where=h.get("where"), seconds=h["t"])

@@ -104,8 +104,9 @@ def _robot_for(sub: Submission, robot, a: Assignment):
         return read_student_robot(f"{sub.path.name}/{a.student_robot}",
                                   sub.files[a.student_robot], MAX_STUDENT_DOF)
     if robot is None:
-        where = f"the submission has no {a.student_robot} and " if a.student_robot else ""
-        raise RobotFileError(a.source or "assignment", "robot", f"{where}no robot was given")
+        why = messages.text("student_robot.no_file", file=a.student_robot) if a.student_robot \
+            else messages.text("student_robot.no_robot")
+        raise RobotFileError(a.source or "assignment", "robot", why)
     return robot, None
 
 

@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import channel, policy
+from . import channel, messages, policy
 from .channel import CallResult, Ready
 from .failures import SandboxFailure, SandboxSetupError
 from .policy import Limits, available_isolation
@@ -120,7 +120,7 @@ class Sandbox:
     def _await_ready(self, deadline) -> dict:
         """The child's `ready` header, after any `progress` ones (cells starting)."""
         while True:
-            header, _ = self._recv(deadline, "while running the submission's top-level code")
+            header, _ = self._recv(deadline, messages.text("sandbox.while_loading"))
             if header.get("type") == "fatal" and self.progress is None:
                 h = channel.read(header, ("fatal",))
                 raise SandboxSetupError(f"{self.level} sandbox: {h['message']}")
@@ -140,7 +140,8 @@ class Sandbox:
         self._send(header, b"".join(a.tobytes() for a in arrays), self.deadline)
         for s in range(B):
             deadline = min(self.deadline, time.monotonic() + self.limits.call_seconds)
-            h, payload = self._recv(deadline, f"in {function} (sample {s + 1})",
+            what = messages.text("sandbox.in_call", function=function, sample=s + 1)
+            h, payload = self._recv(deadline, what,
                                     per_call=deadline < self.deadline)
             yield channel.result(channel.read(h, ("result",)), payload, s)
 
@@ -189,15 +190,15 @@ class Sandbox:
     def exit_description(self) -> str:
         rc = self.proc.poll() if self.proc else None
         if rc is None:
-            return "still running"
+            return messages.text("sandbox.still_running")
         if rc < 0:
-            return f"killed by signal {signal.Signals(-rc).name}"
+            return messages.text("sandbox.killed_by", signal=signal.Signals(-rc).name)
         if rc > 128 and self.level in ("root", "userns"):      # unshare reports child signals so
             try:
-                return f"killed by signal {signal.Signals(rc - 128).name}"
+                return messages.text("sandbox.killed_by", signal=signal.Signals(rc - 128).name)
             except ValueError:
                 pass
-        return f"exited with status {rc}"
+        return messages.text("sandbox.exited", status=rc)
 
     # -- internals -----------------------------------------------------------------------
     def _kill(self):
@@ -226,13 +227,13 @@ class Sandbox:
         while data:
             left = deadline - time.monotonic()
             if left <= 0:
-                self._fail_timeout("while sending inputs")
+                self._fail_timeout(messages.text("sandbox.while_sending"))
             try:
                 _, w, _ = select.select([], [self.req_w], [], min(left, 0.2))
                 if w:
                     data = data[os.write(self.req_w, data[:65536]):]
             except (BrokenPipeError, OSError):
-                raise self._dead("while receiving its inputs") from None
+                raise self._dead(messages.text("sandbox.while_receiving")) from None
 
     def _recv(self, deadline, what, per_call=False):
         hlen, plen = channel.lengths(self._read(12, deadline, what, per_call))
@@ -259,14 +260,13 @@ class Sandbox:
     def _fail_timeout(self, what, per_call=False):
         self._kill()
         if per_call:
-            raise SandboxFailure("timeout", f"no answer within {self.limits.call_seconds:g} s "
-                                 f"{what}: the process was stopped")
+            raise SandboxFailure("timeout", messages.text(
+                "sandbox.no_answer", seconds=f"{self.limits.call_seconds:g}", what=what))
         if self.progress is not None and self.ready is None:
-            cell = f" (it was running {self.progress})" if self.progress.startswith("cell") else ""
-            raise SandboxFailure("timeout", f"the top-level code did not finish within the time "
-                                 f"limit{cell}: the process was stopped")
-        raise SandboxFailure("timeout", f"the time limit for the whole submission was reached "
-                             f"{what}: the process was stopped")
+            cell = messages.text("sandbox.running_cell", cell=self.progress) \
+                if self.progress.startswith("cell") else ""
+            raise SandboxFailure("timeout", messages.text("sandbox.load_too_long", cell=cell))
+        raise SandboxFailure("timeout", messages.text("sandbox.total_time", what=what))
 
     def _dead(self, what) -> SandboxFailure:
         try:                                 # let the launcher report how the child ended
@@ -277,10 +277,11 @@ class Sandbox:
         how = self.exit_description()
         tail = self.output(20000)[-3000:]
         if any(w in tail for w in ("MemoryError", "Cannot allocate memory", "bad_alloc")):
-            return SandboxFailure("memory", f"the process ran out of memory {what} ({how})")
+            return SandboxFailure("memory", messages.text("sandbox.out_of_memory", what=what,
+                                                          how=how))
         if "SIGXCPU" in how:
-            return SandboxFailure("timeout", f"the process used up its CPU time {what} ({how})")
-        return SandboxFailure("crash", f"the process ended {what} ({how})")
+            return SandboxFailure("timeout", messages.text("sandbox.cpu_time", what=what, how=how))
+        return SandboxFailure("crash", messages.text("sandbox.ended", what=what, how=how))
 
 
 _swept = []

@@ -5,7 +5,8 @@ thousands deep. It is never parsed in the grader's own process, which has no lim
 process (`python -I`, `_child_main`) parses it with a time limit, RLIMIT_AS and
 RLIMIT_CPU, builds the robot to check it, and sends back the file's contents as plain JSON
 (a tree: no aliases; bounded in size), from which the grader builds the same robot. Whatever
-goes wrong costs only this submission: a one-line RobotFileError naming the file.
+goes wrong costs only this submission: a one-line RobotFileError naming the file, in the
+language being graded in (the child names its refusals by catalogue key; the grader words them).
 """
 from __future__ import annotations
 
@@ -49,18 +50,22 @@ def read_student_robot(name: str, raw: bytes, max_dof: int = MAX_DOF) -> tuple[R
 
 
 def _read_once(name: str, raw: bytes, max_dof: int) -> tuple[Robot, dict]:
+    from . import messages            # here, not at the top: the reading child loads this file
     if len(raw) > MAX_BYTES:
-        raise RobotFileError(name, "", f"larger than {MAX_BYTES // 2**20} MB")
+        raise RobotFileError(name, "", messages.text("student_robot.too_large",
+                                                     mb=MAX_BYTES // 2**20))
     data = _parse_in_child(name, raw, max_dof)
     try:
         return robot_from_dict(data, name), data
     except RobotFileError:
         raise
     except Exception as e:               # the child built it: this is not expected to happen
-        raise RobotFileError(name, "", f"cannot be read ({type(e).__name__})") from None
+        raise RobotFileError(name, "", messages.text("student_robot.not_built",
+                                                     error=type(e).__name__)) from None
 
 
 def _parse_in_child(name: str, raw: bytes, max_dof: int) -> dict:
+    from . import messages
     request = json.dumps({"name": name, "max_dof": max_dof}).encode()
     try:
         p = subprocess.run([sys.executable, "-I", "-B", "-c", CHILD, json.dumps(sys.path), __file__],
@@ -69,18 +74,29 @@ def _parse_in_child(name: str, raw: bytes, max_dof: int) -> dict:
                            env={"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1",
                                 "PATH": os.environ.get("PATH", "/usr/bin:/bin")})
     except subprocess.TimeoutExpired:
-        raise RobotFileError(name, "", f"took longer than {SECONDS} s to read (too large or "
-                             "too deeply nested)") from None
+        raise RobotFileError(name, "", messages.text("student_robot.too_slow",
+                                                     seconds=SECONDS)) from None
     answer = _answer(p.stdout)
     if answer is None:
-        how = "it needs too much memory" if p.returncode in (-9, 1) or b"MemoryError" in p.stderr \
-            else f"the reader ended with status {p.returncode}"
-        raise RobotFileError(name, "", f"cannot be read within the grader's limits ({how}: "
-                             "e.g. YAML aliases that expand to a huge document)")
+        memory = p.returncode in (-9, 1) or b"MemoryError" in p.stderr
+        how = messages.text("student_robot.needs_memory") if memory \
+            else messages.text("student_robot.reader_status", status=p.returncode)
+        raise RobotFileError(name, "", messages.text("student_robot.limits", how=how))
     if not answer.get("ok"):
-        raise RobotFileError(name, str(answer.get("where", ""))[:100],
-                             str(answer.get("message", "cannot be read"))[:300])
+        raise RobotFileError(name, str(answer.get("where", ""))[:100], _refusal(answer)[:300])
     return answer["data"]
+
+
+def _refusal(answer: dict) -> str:
+    """The child's refusal in words: a catalogue key and its fields, or the robot file reader's
+    own message (lagdyn.robotfile speaks English)."""
+    from . import messages
+    key, fields = answer.get("key"), answer.get("fields")
+    if isinstance(key, str) and isinstance(fields, dict) and key in REFUSALS \
+            and set(fields) == set(REFUSALS[key]):
+        return messages.text(f"student_robot.{key}",
+                             **{k: str(v)[:100] for k, v in fields.items()})
+    return str(answer.get("message", "") or messages.text("student_robot.not_built", error="?"))
 
 
 def _answer(out: bytes):
@@ -110,17 +126,26 @@ def _child_main():
         data = _child_read(request["name"], raw, request["max_dof"])
         text = json.dumps({"ok": True, "data": data}, default=str)
         if len(text) > MAX_JSON:
-            raise _Refused("", f"its contents expand to more than {MAX_JSON // 2**20} MB "
-                           "(YAML aliases?)")
+            raise _Refused("", "expands", mb=MAX_JSON // 2**20)
     except _Refused as e:
-        text = json.dumps({"ok": False, "where": e.where, "message": e.message})
+        text = json.dumps({"ok": False, "where": e.where, "message": e.message, "key": e.key,
+                           "fields": e.fields})
     sys.stdout.write(text)
 
 
+# what the reading child may refuse a file for: catalogue key (student_robot.KEY) -> its fields
+REFUSALS = {"expands": ("mb",), "not_utf8": (), "not_yaml": ("problem",),
+            "unreadable_yaml": ("error",), "too_many_joints": ("max_dof", "count"),
+            "out_of_range": ("error",)}
+
+
 class _Refused(Exception):
-    def __init__(self, where, message):
-        super().__init__(message)
-        self.where, self.message = where, message
+    """A refusal by catalogue key and fields (`key`), or in the robot file reader's own words
+    (`message`, key None)."""
+
+    def __init__(self, where, key=None, message="", **fields):
+        super().__init__(message or key)
+        self.where, self.key, self.message, self.fields = where, key, message, fields
 
 
 def _child_read(name, raw, max_dof):
@@ -131,21 +156,20 @@ def _child_read(name, raw, max_dof):
     try:
         data = yaml.safe_load(raw.decode("utf-8"))
     except UnicodeDecodeError:
-        raise _Refused("", "not UTF-8 text") from None
+        raise _Refused("", "not_utf8") from None
     except yaml.YAMLError as e:
-        raise _Refused("", f"not valid YAML ({str(getattr(e, 'problem', '') or 'syntax')[:100]})") from None
+        problem = str(getattr(e, "problem", "") or "syntax")[:100]
+        raise _Refused("", "not_yaml", problem=problem) from None
     except (RecursionError, ValueError, OverflowError) as e:
-        raise _Refused("", f"not readable YAML ({type(e).__name__}: nested too deeply or a "
-                       "number too long)") from None
+        raise _Refused("", "unreadable_yaml", error=type(e).__name__) from None
     joints = data.get("joints") if isinstance(data, dict) else None
     if isinstance(joints, list) and len(joints) > max_dof:
-        raise _Refused("joints", f"at most {max_dof} joints can be graded, got {len(joints)}")
+        raise _Refused("joints", "too_many_joints", max_dof=max_dof, count=len(joints))
     try:
         build(data, name)
     except FileError as e:
-        raise _Refused(e.where, e.message[:300]) from None
+        raise _Refused(e.where, message=e.message[:300]) from None
     except (RecursionError, ValueError, OverflowError, ArithmeticError, TypeError) as e:
-        raise _Refused("", f"cannot be read ({type(e).__name__}: a value out of range or "
-                       "nested too deeply)") from None
+        raise _Refused("", "out_of_range", error=type(e).__name__) from None
     return data
 

@@ -13,6 +13,8 @@ import stat
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from . import messages
+
 MAX_BYTES = 20 * 2**20
 MAX_FILES = 200
 SKIP_DIRS = {"__pycache__", ".git", ".ipynb_checkpoints", "__MACOSX"}
@@ -38,9 +40,10 @@ def read_submission(path, entry_names=(), functions=()) -> Submission:
     try:
         st = os.lstat(path)
     except OSError as e:
-        raise SubmissionError(f"{path}: cannot read ({e.strerror})") from None
+        raise SubmissionError(messages.text("submission.cannot_read",
+                                            file=path, error=e.strerror)) from None
     if stat.S_ISLNK(st.st_mode):
-        raise SubmissionError(f"{path}: is a symbolic link (submissions must be plain files or folders)")
+        raise SubmissionError(messages.text("submission.symlink", file=path))
     if stat.S_ISDIR(st.st_mode):
         files, skipped = _read_folder(path)
         entry = _pick_entry(path, files, entry_names, functions)
@@ -48,10 +51,10 @@ def read_submission(path, entry_names=(), functions=()) -> Submission:
         files, skipped = {path.name: _read_file(path)}, []
         entry = path.name
     else:
-        raise SubmissionError(f"{path}: not a file or folder")
+        raise SubmissionError(messages.text("submission.not_file", file=path))
     kind = _kind(entry)
     if kind is None:
-        raise SubmissionError(f"{path}: expected a .py file or an .ipynb notebook, got '{entry}'")
+        raise SubmissionError(messages.text("submission.not_source", file=path, entry=entry))
     data = files[entry]
     cells = _notebook_cells(data, entry) if kind == "ipynb" else [{"source": _text(data, entry), "label": None}]
     h = hashlib.sha256()
@@ -72,7 +75,8 @@ def _read_file(path: Path) -> bytes:
     with os.fdopen(fd, "rb") as f:
         data = f.read(MAX_BYTES + 1)
     if len(data) > MAX_BYTES:
-        raise SubmissionError(f"{path.name}: larger than {MAX_BYTES // 2**20} MB")
+        raise SubmissionError(messages.text("submission.too_large",
+                                            file=path.name, mb=MAX_BYTES // 2**20))
     return data
 
 
@@ -89,11 +93,13 @@ def _read_folder(root: Path):
                 skipped.append(rel)
                 continue
             if len(files) >= MAX_FILES:
-                raise SubmissionError(f"{root.name}: more than {MAX_FILES} files")
+                raise SubmissionError(messages.text("submission.too_many_files",
+                                                    file=root.name, count=MAX_FILES))
             files[rel] = _read_file(p)
             total += len(files[rel])
             if total > MAX_BYTES:
-                raise SubmissionError(f"{root.name}: larger than {MAX_BYTES // 2**20} MB in all")
+                raise SubmissionError(messages.text("submission.too_large_total",
+                                                    file=root.name, mb=MAX_BYTES // 2**20))
         for d in os.listdir(dirpath):
             if os.path.islink(os.path.join(dirpath, d)) and os.path.isdir(os.path.join(dirpath, d)):
                 skipped.append(Path(dirpath, d).relative_to(root).as_posix())
@@ -110,21 +116,20 @@ def _pick_entry(root: Path, files, entry_names, functions) -> str:
     if len(top) == 1:
         return top[0]
     if not top:
-        raise SubmissionError(f"{root.name}: no .py file or .ipynb notebook in the folder")
+        raise SubmissionError(messages.text("submission.no_source", file=root.name))
     defining = [n for n in top if any(f"def {f}(".encode() in files[n] for f in functions)]
     if len(defining) == 1:
         return defining[0]
-    raise SubmissionError(f"{root.name}: several candidate files ({', '.join(top)}); the "
-                          f"assignment's 'entry' must name the one to grade")
+    raise SubmissionError(messages.text("submission.several", file=root.name, names=', '.join(top)))
 
 
 def _text(data: bytes, name: str) -> str:
     try:
         text = data.decode("utf-8-sig")
     except UnicodeDecodeError:
-        raise SubmissionError(f"{name}: not UTF-8 text") from None
+        raise SubmissionError(messages.text("submission.not_utf8", file=name)) from None
     if "\0" in text:
-        raise SubmissionError(f"{name}: contains NUL bytes (not a Python source file)")
+        raise SubmissionError(messages.text("submission.nul_bytes", file=name))
     return text
 
 
@@ -134,9 +139,11 @@ def _notebook_cells(data: bytes, name: str) -> list[dict]:
     try:
         nb = nbformat.reads(text, as_version=4)
     except (ValueError, KeyError, TypeError, RecursionError, json.JSONDecodeError) as e:
-        raise SubmissionError(f"{name}: not a readable notebook ({str(e)[:200]})") from None
+        raise SubmissionError(messages.text("submission.not_notebook",
+                                            file=name, error=str(e)[:200])) from None
     except Exception as e:                     # nbformat's own validation and reader errors
-        raise SubmissionError(f"{name}: not a readable notebook ({type(e).__name__})") from None
+        raise SubmissionError(messages.text("submission.not_notebook",
+                                            file=name, error=type(e).__name__)) from None
     cells = []
     for k, cell in enumerate(nb.get("cells", []), start=1):
         if cell.get("cell_type") != "code":

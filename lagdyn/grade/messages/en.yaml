@@ -145,6 +145,60 @@ diagnosis:                  # sentences the grader builds around the codes
   more: " and {count} more"
   joint: "joint {i}"
 
+sandbox:                    # how the process running the submission ended or misbehaved (sandbox.py, channel.py)
+  no_answer: "no answer within {seconds} s {what}: the process was stopped"
+  load_too_long: "the top-level code did not finish within the time limit{cell}: the process was stopped"
+  running_cell: " (it was running {cell})"
+  total_time: "the time limit for the whole submission was reached {what}: the process was stopped"
+  out_of_memory: "the process ran out of memory {what} ({how})"
+  cpu_time: "the process used up its CPU time {what} ({how})"
+  ended: "the process ended {what} ({how})"
+  still_running: still running
+  killed_by: "killed by signal {signal}"
+  exited: "exited with status {status}"
+  while_sending: while sending inputs
+  while_receiving: while receiving its inputs
+  while_loading: "while running the submission's top-level code"
+  in_call: "in {function} (sample {sample})"
+  wrote_to_channel: "the submission wrote to the grader's channel"
+  oversized: "oversized message on the grader's channel"
+  unreadable: "unreadable message on the grader's channel"
+  unexpected: "unexpected message from the submission's process"
+  malformed_frame: "the submission's process sent a malformed '{kind}' message (a field of the wrong type or out of range)"
+  out_of_order: "the submission wrote to the grader's channel (malformed or out-of-order answer)"
+  inconsistent_shape: answer with an inconsistent shape
+  malformed_answer: "the submission wrote to the grader's channel (malformed answer)"
+
+student_robot:              # a robot file the submission brings (student_robot.py), read with limits
+  no_robot: no robot was given
+  no_file: "the submission has no {file} and no robot was given"
+  too_large: "larger than {mb} MB"
+  not_built: "cannot be read ({error})"
+  too_slow: "took longer than {seconds} s to read (too large or too deeply nested)"
+  needs_memory: it needs too much memory
+  reader_status: "the reader ended with status {status}"
+  limits: "cannot be read within the grader's limits ({how}: e.g. YAML aliases that expand to a huge document)"
+  expands: "its contents expand to more than {mb} MB (YAML aliases?)"
+  not_utf8: not UTF-8 text
+  not_yaml: "not valid YAML ({problem})"
+  unreadable_yaml: "not readable YAML ({error}: nested too deeply or a number too long)"
+  too_many_joints: "at most {max_dof} joints can be graded, got {count}"
+  out_of_range: "cannot be read ({error}: a value out of range or nested too deeply)"
+
+submission:                 # a submission that cannot be read (submission.py)
+  cannot_read: "{file}: cannot read ({error})"
+  symlink: "{file}: is a symbolic link (submissions must be plain files or folders)"
+  not_file: "{file}: not a file or folder"
+  not_source: "{file}: expected a .py file or an .ipynb notebook, got '{entry}'"
+  too_large: "{file}: larger than {mb} MB"
+  too_many_files: "{file}: more than {count} files"
+  too_large_total: "{file}: larger than {mb} MB in all"
+  no_source: "{file}: no .py file or .ipynb notebook in the folder"
+  several: "{file}: several candidate files ({names}); the assignment's 'entry' must name the one to grade"
+  not_utf8: "{file}: not UTF-8 text"
+  nul_bytes: "{file}: contains NUL bytes (not a Python source file)"
+  not_notebook: "{file}: not a readable notebook ({error})"
+
 feedback:                   # results.json, feedback.md and the terminal
   samples_within: "{passed} of {total} samples within tolerance: {score} / {weight} points."
   graded_function: " (graded function: {function})"

@@ -145,6 +145,60 @@ diagnosis:
   more: " y {count} más"
   joint: "articulación {i}"
 
+sandbox:
+  no_answer: "sin respuesta en {seconds} s {what}: se detuvo el proceso"
+  load_too_long: "el código de nivel superior no terminó dentro del tiempo límite{cell}: se detuvo el proceso"
+  running_cell: " (estaba ejecutando {cell})"
+  total_time: "se alcanzó el tiempo límite de toda la entrega {what}: se detuvo el proceso"
+  out_of_memory: "el proceso se quedó sin memoria {what} ({how})"
+  cpu_time: "el proceso agotó su tiempo de CPU {what} ({how})"
+  ended: "el proceso terminó {what} ({how})"
+  still_running: seguía en ejecución
+  killed_by: "terminado por la señal {signal}"
+  exited: "salió con el estado {status}"
+  while_sending: al enviarle las entradas
+  while_receiving: mientras recibía sus entradas
+  while_loading: "mientras ejecutaba el código de nivel superior de la entrega"
+  in_call: "en {function} (muestra {sample})"
+  wrote_to_channel: "la entrega escribió en el canal del corrector"
+  oversized: "mensaje demasiado grande en el canal del corrector"
+  unreadable: "mensaje ilegible en el canal del corrector"
+  unexpected: "mensaje inesperado del proceso de la entrega"
+  malformed_frame: "el proceso de la entrega envió un mensaje '{kind}' mal formado (un campo de tipo incorrecto o fuera de rango)"
+  out_of_order: "la entrega escribió en el canal del corrector (respuesta mal formada o fuera de orden)"
+  inconsistent_shape: respuesta con una forma incoherente
+  malformed_answer: "la entrega escribió en el canal del corrector (respuesta mal formada)"
+
+student_robot:
+  no_robot: no se indicó ningún robot
+  no_file: "la entrega no trae {file} y no se indicó ningún robot"
+  too_large: "mayor de {mb} MB"
+  not_built: "no se puede leer ({error})"
+  too_slow: "tardó más de {seconds} s en leerse (demasiado grande o anidado demasiado)"
+  needs_memory: necesita demasiada memoria
+  reader_status: "el lector terminó con el estado {status}"
+  limits: "no se puede leer dentro de los límites del corrector ({how}: p. ej. alias de YAML que se expanden a un documento enorme)"
+  expands: "su contenido se expande a más de {mb} MB (¿alias de YAML?)"
+  not_utf8: no es texto UTF-8
+  not_yaml: "no es YAML válido ({problem})"
+  unreadable_yaml: "YAML ilegible ({error}: anidado demasiado o un número demasiado largo)"
+  too_many_joints: "se pueden corregir como mucho {max_dof} articulaciones, hay {count}"
+  out_of_range: "no se puede leer ({error}: un valor fuera de rango o anidado demasiado)"
+
+submission:
+  cannot_read: "{file}: no se puede leer ({error})"
+  symlink: "{file}: es un enlace simbólico (las entregas deben ser ficheros o carpetas normales)"
+  not_file: "{file}: no es un fichero ni una carpeta"
+  not_source: "{file}: se esperaba un fichero .py o un cuaderno .ipynb, no '{entry}'"
+  too_large: "{file}: mayor de {mb} MB"
+  too_many_files: "{file}: más de {count} ficheros"
+  too_large_total: "{file}: mayor de {mb} MB en total"
+  no_source: "{file}: no hay ningún fichero .py ni cuaderno .ipynb en la carpeta"
+  several: "{file}: varios ficheros candidatos ({names}); el campo 'entry' del enunciado debe indicar cuál se corrige"
+  not_utf8: "{file}: no es texto UTF-8"
+  nul_bytes: "{file}: contiene bytes NUL (no es un fichero fuente de Python)"
+  not_notebook: "{file}: no es un cuaderno legible ({error})"
+
 feedback:
   samples_within: "{passed} de {total} muestras dentro de la tolerancia: {score} / {weight} puntos."
   graded_function: " (función corregida: {function})"
