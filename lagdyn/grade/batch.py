@@ -8,9 +8,9 @@ below `results/`, under a name that is a safe, injective function of the submiss
 another submission; the layout checks (`check_layout`) refuse folders that would nest outputs
 in inputs or inputs in outputs.
 
-Each submission is packed (its files read once, `Job`) and graded by `grade_job`, the same
-function on a local worker process and on a Dask worker: it unpacks the files into a private
-staging folder, grades them in the sandbox and returns the rendered results. This process
+Each submission is packed (its files read once, `jobs.Job`) and graded by `jobs.grade_job`,
+the same function on a local worker process and on a Dask worker: it unpacks the files into a
+private staging folder, grades them in the sandbox and returns the rendered results. This process
 writes each one as it arrives (atomically) and rewrites the gradebook, so killing the batch,
 the scheduler or a worker loses only the grades in progress. A rerun skips every submission
 whose results.json carries the same grading key (submission content, assignment settings,
@@ -25,28 +25,28 @@ import json
 import os
 import re
 import resource
-import shutil
-import socket
-import tempfile
 import time
 from collections import Counter
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
-from dataclasses import dataclass
 from pathlib import Path
 
 from .. import __version__
 from ..errors import RobotFileError
 from ..files import write_atomic
 from .assignment import Assignment
-from .grader import _robot_for, grade, grading_key
-from .results import display_name, render, write_rendered
+from .grader import _robot_for, grading_key
+from .jobs import IN_FLIGHT_PER_SLOT, SchedulerLost, grade_job, grade_unreadable, pack
+from .results import display_name, write_rendered
 from .submission import SubmissionError, read_submission
+from .summary import SUMMARY_HTML, SUMMARY_MD, write_summary
 
-GRADEBOOK, SUMMARY_MD, SUMMARY_HTML, RESULTS = "gradebook.csv", "summary.md", "summary.html", "results"
+__all__ = ["OUTPUTS", "SchedulerLost", "check_layout", "grade_batch", "list_submissions",
+           "output_names"]
+
+GRADEBOOK, RESULTS = "gradebook.csv", "results"
 OUTPUTS = (GRADEBOOK, SUMMARY_MD, SUMMARY_HTML, RESULTS)     # everything the batch writes in --out
 KEPT_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9._-]{0,99}")   # a submission name used as it is
 GRADEBOOK_SECONDS = 0.5          # the gradebook is rewritten at most this often (and at the end)
-IN_FLIGHT_PER_SLOT = 4           # submissions packed and queued per worker slot at a time
 
 
 # -- the layout: inputs and outputs never meet ---------------------------------------------
@@ -114,70 +114,6 @@ def output_names(names) -> dict[str, str]:
     return out
 
 
-# -- one submission, packed and graded -----------------------------------------------------
-@dataclass
-class Job:
-    """One submission as data: graded the same way on any machine."""
-    name: str                          # its results folder (output_names)
-    display: str                       # its name in the folder, as text
-    path: str                          # where it was read (for the report)
-    entry_name: str                    # the file or folder name the grade sees
-    is_folder: bool
-    files: dict[str, bytes]            # relative path -> content (the whole folder, or the file)
-
-
-def pack(path: Path, name: str, a: Assignment) -> Job:
-    """Read the submission's files once, with the submission reader's limits (SubmissionError
-    when it cannot be read)."""
-    sub = read_submission(path, a.entry, a.functions())
-    return Job(name=name, display=display_name(path.name), path=str(path), entry_name=path.name,
-               is_folder=path.is_dir(), files=sub.files)
-
-
-def grade_job(job: Job, robot, a: Assignment, isolation: str, hide=()) -> dict:
-    """Grade one packed submission in its own sandbox: the task a local worker process or a
-    Dask worker runs. Returns the rendered results.json data and feedback.md text."""
-    _sweep_stale_stages()
-    stage = Path(tempfile.mkdtemp(prefix=f"lagdyn-stage-{os.getpid()}-"))
-    try:
-        os.chmod(stage, 0o700)
-        target = stage / job.entry_name
-        for rel, data in job.files.items():
-            p = target / rel if job.is_folder else target
-            p.parent.mkdir(parents=True, exist_ok=True)
-            p.write_bytes(data)
-        if job.is_folder:
-            target.mkdir(exist_ok=True)
-        # the student's code sees neither the staging folder nor the batch's folders
-        report = grade(target, robot, a, isolation=isolation, hide=[str(stage), *hide])
-        report.submission = job.path
-        data, feedback = render(report)
-    finally:
-        shutil.rmtree(stage, ignore_errors=True)
-    return {"results": data, "feedback": feedback, "worker": f"{socket.gethostname()}:{os.getpid()}"}
-
-
-_swept: list = []
-
-
-def _sweep_stale_stages():
-    """Remove the staging folders of worker processes that were killed (named after a pid
-    that is gone)."""
-    if _swept:
-        return
-    _swept.append(True)
-    for p in Path(tempfile.gettempdir()).glob("lagdyn-stage-*-*"):
-        pid = p.name.split("-")[2]
-        if pid.isdigit() and int(pid) != os.getpid() and not os.path.exists(f"/proc/{pid}"):
-            shutil.rmtree(p, ignore_errors=True)
-
-
-def _grade_unreadable(path: Path, robot, a: Assignment) -> dict:
-    """A submission that cannot be packed: graded here (no code of it runs)."""
-    data, feedback = render(grade(path, robot, a, isolation="plain"))
-    return {"results": data, "feedback": feedback, "worker": f"{socket.gethostname()}:{os.getpid()}"}
-
-
 # -- the gradebook -------------------------------------------------------------------------
 def _row(name: str, data: dict, results_path: Path) -> dict:
     extra = data.get("extra_data", {})
@@ -228,10 +164,6 @@ def expected_key(path: Path, robot, a: Assignment) -> str | None:
 
 
 # -- the batch -----------------------------------------------------------------------------
-class SchedulerLost(RuntimeError):
-    """The Dask scheduler went away mid-batch; what finished is written."""
-
-
 def grade_batch(folder: Path, robot, a: Assignment, out: Path, jobs: int = 1,
                 isolation: str = "auto", assignment_path=None, robot_name=None,
                 progress: bool = False, scheduler: str | None = None, retries: int = 1,
@@ -304,7 +236,6 @@ def grade_batch(folder: Path, robot, a: Assignment, out: Path, jobs: int = 1,
               "gradebook": str(gradebook), "wall": time.monotonic() - t0, "cpu": _cpu() - cpu0,
               "rows": rows, "not_graded": len(todo) - counts["graded"] - counts["failed"]}
     if summary:
-        from .summary import write_summary
         result["summary"] = [str(p) for p in write_summary(
             out, rows, data_of, a, getattr(robot, "name", None) or robot_name or "")]
     if lost is not None:
@@ -322,7 +253,7 @@ def _packed(todo, robot, a, finished):
             job = pack(s, name, a)
         except SubmissionError:
             try:
-                finished(s, name, _grade_unreadable(s, robot, a))
+                finished(s, name, grade_unreadable(s, robot, a))
             except Exception as e:             # the grader's own failure
                 finished(s, name, e)
             continue

@@ -1,7 +1,7 @@
 """Grading a batch on a running Dask cluster (PyPI `distributed`): `lagdyn grade-batch DIR ...
 --scheduler tcp://HOST:PORT`.
 
-One task per submission: `batch.grade_job` with the packed submission (its files, not a
+One task per submission: `jobs.grade_job` with the packed submission (its files, not a
 path: workers need not share a file system with the grader), the robot and the assignment.
 The worker unpacks it into a private staging folder and grades it in its own sandbox, as a
 local worker process does; the rendered results come back here and are written as they arrive.
@@ -22,7 +22,7 @@ import itertools
 import logging
 import uuid
 
-from .batch import IN_FLIGHT_PER_SLOT, SchedulerLost, grade_job
+from .jobs import IN_FLIGHT_PER_SLOT, SchedulerLost, grade_job
 from ..errors import RobotFileError
 
 def connect(address: str):

@@ -20,6 +20,8 @@ from .assignment import Assignment
 from .messages import number, text
 from .results import md
 
+SUMMARY_MD, SUMMARY_HTML = "summary.md", "summary.html"      # in the batch's --out
+
 MESSAGE_CHARS = 160
 
 
@@ -197,7 +199,6 @@ def to_html(sections, language: str) -> str:
 
 def write_summary(out: Path, rows: dict, data_of: dict, a: Assignment, robot: str) -> list[Path]:
     """summary.md and summary.html in `out`, in the assignment's language."""
-    from .batch import SUMMARY_HTML, SUMMARY_MD
     with messages.speaking(a.language):
         sections = summary_sections(a, rows, data_of, robot)
         md_text, html_text = to_markdown(sections), to_html(sections, a.language)
