@@ -46,6 +46,7 @@ class Report:
     messages: list[str] = field(default_factory=list)
     visibility: str = "visible"
     show_expected: bool = True
+    language: str = "en"              # of the feedback's words (lagdyn/grade/messages)
 
     @property
     def score(self) -> float:

@@ -4,6 +4,7 @@ from __future__ import annotations
 import time
 
 from ..model import Robot
+from . import messages
 from .assignment import Assignment, Part
 from .sandbox import Sandbox, SandboxFailure
 from .scoring import PART_ARGS
@@ -28,8 +29,7 @@ class Session:
         if self.fatal is not None:
             raise self.fatal
         if self.sb is None and time.monotonic() >= self.deadline:
-            raise SandboxFailure("timeout", "the time limit for the whole submission was reached "
-                                 "before this part: it was not run")
+            raise SandboxFailure("timeout", messages.text("diagnosis.not_run"))
         if self.sb is None:
             sb = Sandbox(self.sub.cells, self.sub.files, self.sub.entry, self.sub.kind,
                          self.a.functions(), self.a.limits, self.a.blocked_imports, self.hide,
@@ -48,7 +48,8 @@ class Session:
                 self.ready = ready
                 self.load_errors, self.notes = ready.errors, ready.notes
                 self.isolation = ready.isolation
-                self.messages += [f"sandbox: {e}" for e in ready.isolation.get("errors", [])]
+                self.messages += [messages.text("diagnosis.sandbox_note", error=e)
+                                  for e in ready.isolation.get("errors", [])]
             self.sb = sb
         return self.sb
 
@@ -71,8 +72,8 @@ class Session:
             self._finish(sb)
             self.sb = None
             if self.starts == 1:
-                self.messages.append(f"{part.name}: {f.message}; the code was started again "
-                                     "for the next part")
+                self.messages.append(messages.text("diagnosis.restarted", part=part.name,
+                                                   message=f.message))
             return results, f, fn
         return results, None, fn
 
