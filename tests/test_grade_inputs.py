@@ -32,8 +32,18 @@ def test_default_assignment():
     assert [p.key for p in a.parts] == ["inertia_matrix", "coriolis", "gravity_vector",
                                          "inverse_dynamics", "forward_dynamics", "euler_step"]
     assert a.total == 100 and a.seed is None and not a.record_seed
-    assert a.blocked_imports == ["lagdyn", "reference", "pinocchio", "mujoco"]
+    assert a.blocked_imports == ["lagdyn", "reference", "pinocchio", "mujoco", "pydrake", "roboticstoolbox"]
     assert {p.samples for p in a.parts} == {20}
+
+
+def test_every_engine_of_the_registry_is_blocked_by_default():
+    """A student may not import an engine (it would compute the answer): the grader's default
+    blocked imports hold every engine's modules from reference.IMPORTS."""
+    import reference
+    from lagdyn.grade.assignment import DEFAULT_BLOCKED
+    engines = {m for mods in reference.IMPORTS.values() for m in mods}
+    assert engines and engines <= set(DEFAULT_BLOCKED)
+    assert {"lagdyn", "reference"} <= set(default_assignment().blocked_imports)
 
 
 def test_assignment_file_settings():

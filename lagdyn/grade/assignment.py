@@ -26,7 +26,9 @@ PARTS = {
     "forward_dynamics": ("forward_dynamics", 10, "q̈ = M⁻¹ (τ − C − G)", "L10, §6"),
     "euler_step": ("euler_step", 10, "one explicit Euler step (q, q̇) → (q, q̇)(t + Δt)", "§6"),
 }
-DEFAULT_BLOCKED = ("lagdyn", "reference", "pinocchio", "mujoco")
+# lagdyn and the harness, and every engine of reference.engines' registry (its IMPORTS; written
+# out here since lagdyn never imports reference: tests/test_grade_inputs.py checks they match)
+DEFAULT_BLOCKED = ("lagdyn", "reference", "pinocchio", "mujoco", "pydrake", "roboticstoolbox")
 VISIBILITY = ("visible", "hidden", "after_due_date", "after_published")
 TOP_FIELDS = {"title", "robot", "student_robot", "seed", "record_seed", "show_expected",
               "visibility", "samples", "tolerance", "dt", "limits", "blocked_imports", "parts",
