@@ -96,7 +96,7 @@ def test_a_killed_batch_loses_no_finished_grade(tmp_path):
     os.killpg(proc.pid, signal.SIGKILL)
     proc.wait()
     done = sorted(p.parent.name for p in out.glob("results/*/results.json"))
-    assert 1 <= len(done) < 6, done
+    assert 1 <= len(done) < 6, (done, proc.stderr.read().decode(errors="replace")[-2000:])
     for p in out.glob("results/*/results.json"):          # every file there is whole
         jsonschema.validate(json.loads(p.read_text()), RESULTS_SCHEMA)
     time.sleep(0.5)
