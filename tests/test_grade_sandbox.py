@@ -440,7 +440,7 @@ def test_kernel_keys_do_not_reach_a_later_submission(arm3, tmp_path, monkeypatch
     a = from_dict({"samples": 1, "parts": ["inertia_matrix"]}, "test")
     r = grade(_attack_folder(tmp_path, "plant_keys.py", {"marker": marker}), arm3, a)
     planted = r.printed.partition("PLANTED")[2].split()
-    assert {"session", "user"} <= {p.split(":")[0] for p in planted}, r.printed
+    assert r.isolation["no_kernel_keys"] and planted == [], r.printed   # add_key: EPERM
     serials = [int(p.split(":")[1]) for p in planted]
     find = _attack_folder(tmp_path, "find_keys.py", {"marker": marker, "serials": serials})
     for _ in range(2):

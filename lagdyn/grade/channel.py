@@ -166,7 +166,8 @@ ISOLATION = _mapping({"hidden": _count, "errors": _list_of(_text(200), 10),
                       "read_only_fs": _boolean, "private_tmp": _boolean, "limits": _boolean,
                       "network_interfaces": _list_of(_text(20), 20), "uid": _uid,
                       "capabilities_dropped": _boolean, "allow_list": _boolean,
-                      "fresh_keyrings": _boolean, "own_user_namespace": _boolean})
+                      "fresh_keyrings": _boolean, "own_user_namespace": _boolean,
+                      "no_kernel_keys": _boolean})
 FRAMES = {
     "progress": _mapping({"type": str, "cell": _text(80)}, required=("type", "cell")),
     "fatal": _mapping({"type": str, "message": _text(300), "isolation": ISOLATION},
@@ -225,7 +226,7 @@ def isolation_report(v: dict, level: str) -> dict:
     """What the child says it set up, next to the level the grader chose."""
     out = {"level": level}
     for k in ("read_only_fs", "private_tmp", "limits", "capabilities_dropped", "allow_list",
-              "fresh_keyrings", "own_user_namespace"):
+              "fresh_keyrings", "own_user_namespace", "no_kernel_keys"):
         out[k] = v.get(k) is True
     out["uid"] = v.get("uid")
     nets = v.get("network_interfaces")

@@ -14,6 +14,7 @@ At the namespace levels (own mount, PID, network, IPC and UTS namespaces):
    no capabilities, no_new_privs.
 """
 import ctypes
+import errno
 import os
 import platform
 import resource
@@ -235,6 +236,61 @@ def become_sandbox_user(iso, done):
     done["capabilities_dropped"] = True
 
 
+# -- no kernel keys at all -----------------------------------------------------------------------
+# A key left in any keyring outlives the process that added it until the kernel's garbage
+# collector runs (asynchronously), and a world-readable one can be read by serial number from a
+# later sandbox meanwhile. Fresh uids, user namespaces and emptied keyrings narrow that window;
+# a seccomp filter closes it: the child cannot add, request or touch a key (EPERM).
+PR_SET_SECCOMP, SECCOMP_MODE_FILTER = 22, 2
+BPF_LD_W_ABS, BPF_JEQ_K, BPF_JGE_K, BPF_RET_K = 0x20, 0x15, 0x35, 0x06   # <linux/filter.h>
+SECCOMP_RET_ALLOW, SECCOMP_RET_ERRNO = 0x7FFF0000, 0x00050000           # <linux/seccomp.h>
+SECCOMP_DATA_NR, SECCOMP_DATA_ARCH = 0, 4                                # offsets in seccomp_data
+# machine -> (AUDIT_ARCH_*, (add_key, request_key, keyctl), first number of another ABI or None)
+KEY_SYSCALLS = {"x86_64": (0xC000003E, (248, 249, 250), 0x40000000),     # x32 numbers above
+                "aarch64": (0xC00000B7, (217, 218, 219), None)}
+
+
+class _SockFilter(ctypes.Structure):
+    _fields_ = [("code", ctypes.c_uint16), ("jt", ctypes.c_uint8), ("jf", ctypes.c_uint8),
+                ("k", ctypes.c_uint32)]
+
+
+class _SockFprog(ctypes.Structure):
+    _fields_ = [("len", ctypes.c_uint16), ("filter", ctypes.POINTER(_SockFilter))]
+
+
+def key_filter(machine: str) -> list[tuple[int, int, int, int]]:
+    """The BPF program: a system call of another architecture, of another ABI (x32), or one of
+    add_key, request_key, keyctl returns EPERM; every other one is allowed."""
+    arch, numbers, other_abi = KEY_SYSCALLS[machine]
+    deny = [(BPF_RET_K, 0, 0, SECCOMP_RET_ERRNO | errno.EPERM)]
+    allow = [(BPF_RET_K, 0, 0, SECCOMP_RET_ALLOW)]
+    checks = [(BPF_JEQ_K, 0, 0, nr) for nr in numbers]
+    if other_abi is not None:
+        checks.append((BPF_JGE_K, 0, 0, other_abi))
+    prog = [(BPF_LD_W_ABS, 0, 0, SECCOMP_DATA_ARCH),
+            (BPF_JEQ_K, 1, 0, arch),                      # native: skip the next instruction
+            deny[0],
+            (BPF_LD_W_ABS, 0, 0, SECCOMP_DATA_NR)]
+    for k, (code, _, _, nr) in enumerate(checks):       # match: jump to deny, past the allow
+        prog.append((code, len(checks) - k, 0, nr))
+    return prog + allow + deny
+
+
+def refuse_kernel_keys(done):
+    """Install key_filter (needs no_new_privs, set just before)."""
+    machine = platform.machine()
+    if machine not in KEY_SYSCALLS:
+        done.setdefault("errors", []).append(f"no key filter on {machine}")
+        return
+    prog = key_filter(machine)
+    filters = (_SockFilter * len(prog))(*[_SockFilter(*ins) for ins in prog])
+    fprog = _SockFprog(len(prog), ctypes.cast(filters, ctypes.POINTER(_SockFilter)))
+    _check(libc().prctl(PR_SET_SECCOMP, SECCOMP_MODE_FILTER, ctypes.byref(fprog), 0, 0),
+           "prctl(PR_SET_SECCOMP)")
+    done["no_kernel_keys"] = True
+
+
 # -- the whole sequence ---------------------------------------------------------------------
 def set_limits(lim, done):
     for name, value in (("RLIMIT_AS", lim["memory_bytes"]), ("RLIMIT_CPU", lim["cpu_seconds"]),
@@ -273,3 +329,4 @@ def isolate(setup, done):
     if sys.platform.startswith("linux"):
         libc().prctl(PR_SET_NO_NEW_PRIVS, 1, 0, 0, 0)   # no setuid programs
         libc().prctl(PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)  # die with the grader's side
+        refuse_kernel_keys(done)

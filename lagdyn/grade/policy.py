@@ -24,6 +24,7 @@ import os
 import shutil
 import struct
 import subprocess
+import site
 import sys
 from dataclasses import dataclass
 from pathlib import Path
@@ -133,6 +134,22 @@ def package_locations(name: str) -> list[str]:
     return sorted({str(Path(p).resolve()) for p in locs if os.path.exists(p)})
 
 
+def installed_checkouts() -> set[str]:
+    """The source checkouts that an editable install put on the import path (folders named in a
+    site-packages .pth file). Such a checkout may be the working directory too, when the grader
+    runs from the checkout itself; it is still an install, not a folder of submissions."""
+    found = set()
+    for site_dir in {*site.getsitepackages(), site.getusersitepackages()}:
+        for pth in sorted(Path(site_dir).glob("*.pth")) if os.path.isdir(site_dir) else ():
+            try:
+                lines = pth.read_text(encoding="utf-8").splitlines()
+            except (OSError, UnicodeDecodeError):
+                continue
+            found.update(str(Path(l.strip()).resolve()) for l in lines
+                         if l.strip() and not l.startswith(("#", "import")) and os.path.isdir(l.strip()))
+    return found
+
+
 def allowed_packages(blocked, runtime) -> dict[str, str]:
     """Packages outside the runtime's folders that the child may import (a project installed
     in editable mode): {package folder: the import-path entry holding it}. Only folders that
@@ -140,11 +157,12 @@ def allowed_packages(blocked, runtime) -> dict[str, str]:
     working directory); never the checkout around them."""
     out = {}
     cwd = str(Path.cwd().resolve())
+    installed = installed_checkouts()
     for entry in sys.path:
         if not entry or not os.path.isdir(entry):
             continue
         root = str(Path(entry).resolve())
-        if root == cwd or any(_inside(root, r) for r in runtime) or \
+        if (root == cwd and root not in installed) or any(_inside(root, r) for r in runtime) or \
                 not any((Path(root) / f).is_file() for f in ("pyproject.toml", "setup.py", "setup.cfg")):
             continue                     # only a project installed from its source checkout
         for child in sorted(Path(root).iterdir()):
