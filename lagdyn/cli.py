@@ -7,7 +7,7 @@ import argparse
 import importlib
 import sys
 
-from .errors import RobotFileError
+from .errors import RobotFileError, UsageError
 
 # name -> (module, one-line help)
 COMMANDS = {
@@ -31,12 +31,7 @@ def build_parser(commands: dict) -> argparse.ArgumentParser:
     for name, (module, help_text) in commands.items():
         p = sub.add_parser(name, help=help_text, description=help_text)
         p.set_defaults(_module=module)
-        try:
-            importlib.import_module(module).add_arguments(p)
-        except ModuleNotFoundError as e:          # a command of a missing optional part
-            if e.name != module:
-                raise
-            p.set_defaults(_missing=True)
+        importlib.import_module(module).add_arguments(p)
     return parser
 
 
@@ -46,12 +41,9 @@ def run(commands: dict, argv=None) -> int:
     if not getattr(args, "command", None):
         parser.print_help()
         return 2
-    if getattr(args, "_missing", False):
-        print(f"lagdyn: the command '{args.command}' is not available in this build", file=sys.stderr)
-        return 2
     try:
         return int(importlib.import_module(args._module).run(args) or 0)
-    except RobotFileError as e:
+    except (RobotFileError, UsageError) as e:       # a user mistake: one line, exit 2
         print(f"lagdyn: {e}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:

@@ -2,19 +2,34 @@
 
 The format is documented in robots/README.md. Every mistake raises `RobotFileError` naming the
 file, the joint and the field.
+
+This is the one reader of robot files. `describe` checks a file's content and returns its
+`Description`: the rows as written, every numeric field kept as its expression tree (a number
+is a one-node tree) next to its floating-point value, angles flagged by the file's unit. Both
+models are built from it: `build_robot` makes the numeric `Robot` (floats), and
+`lagdyn.closed_form.exact` the exact SymPy model (rationals, π, symbols). A new field is read
+in `describe` and used by the two builders.
+
+Hostile files are refused in one line, never with a traceback or a hang (robots/README.md,
+*Limits*): the file's size, the YAML nesting depth, the size of the document once aliases are
+expanded, the digits of an integer, and the magnitude of every value are bounded before any of
+them is used, and no message echoes more than a few dozen characters of a value.
 """
 from __future__ import annotations
 
+import ast
 import keyword
 import math
+import weakref
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import yaml
 
 from . import transforms as tf
-from .errors import RobotFileError
-from .expr import RESERVED, ExprError, evaluate
+from .errors import RobotFileError, shown
+from .expr import RESERVED, ExprError, fold, parse
 from .model import Joint, Link, Robot, from_pseudo_inertia, pseudo_inertia
 
 TOP_FIELDS = {"name", "convention", "angles", "gravity", "base", "parameters", "joints",
@@ -24,9 +39,20 @@ LINK_FIELDS = {"name", "mass", "com", "inertia", "pseudo_inertia", "notes"}
 INERTIA_KEYS = ("ixx", "iyy", "izz", "ixy", "ixz", "iyz")
 DEFAULT_LIMITS = {"revolute": (-math.pi, math.pi), "prismatic": (0.0, 1.0)}
 
+# Limits on what a robot file may hold (robots/README.md, "Limits")
+MAX_FILE_BYTES = 16 * 2 ** 20      # a 10 000-joint table is about 2 MB
+MAX_DEPTH = 32                     # YAML nesting; a robot file needs 6
+MAX_NODES = 2_000_000              # YAML nodes once aliases are expanded (10 000 joints: ~300 000)
+MAX_INT_DIGITS = 30                # a longer integer is no SI quantity of a robot
+MAX_MAGNITUDE = 1e12               # |value| of every numeric field, SI (see the README)
+MAX_JOINTS = 10_000
 
-class _Loader(yaml.SafeLoader):
-    """YAML that refuses a key given twice in one mapping (plain YAML keeps the last silently)."""
+
+# -- YAML, read with limits ------------------------------------------------------------------
+
+class _Loader(yaml.CSafeLoader if yaml.__with_libyaml__ else yaml.SafeLoader):
+    """Safe YAML that refuses a key given twice in one mapping (plain YAML keeps the last
+    silently) and integers too long to be a quantity (Python refuses > 4300 digits itself)."""
 
 
 def _mapping_without_duplicates(loader, node, deep=False):
@@ -36,32 +62,189 @@ def _mapping_without_duplicates(loader, node, deep=False):
             continue
         key = loader.construct_object(key_node, deep=deep)
         if key in seen:
-            raise yaml.constructor.ConstructorError(None, None, f"duplicate key '{key}'",
+            raise yaml.constructor.ConstructorError(None, None, f"duplicate key '{shown(key)}'",
                                                     key_node.start_mark)
         seen.add(key)
     return loader.construct_mapping(node, deep)
 
 
+def _bounded_int(loader, node):
+    digits = sum(c.isalnum() for c in str(node.value))
+    if digits > MAX_INT_DIGITS:
+        raise yaml.constructor.ConstructorError(
+            None, None, f"an integer of {digits} digits (at most {MAX_INT_DIGITS})", node.start_mark)
+    return yaml.constructor.SafeConstructor.construct_yaml_int(loader, node)
+
+
 _Loader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _mapping_without_duplicates)
+_Loader.add_constructor("tag:yaml.org,2002:int", _bounded_int)
 
 
-def load_robot_file(path) -> Robot:
+class _TooBig(Exception):
+    def __init__(self, where: str, message: str):
+        self.where, self.message = where, message
+
+
+def _check_events(text: str) -> None:
+    """Nesting depth from the event stream (no recursion, so no depth is too deep to check)."""
+    depth = 0
+    for event in yaml.parse(text, Loader=_Loader):
+        if isinstance(event, (yaml.SequenceStartEvent, yaml.MappingStartEvent)):
+            depth += 1
+            if depth > MAX_DEPTH:
+                raise _TooBig(f"line {event.start_mark.line + 1}",
+                              f"nested more than {MAX_DEPTH} levels deep")
+        elif isinstance(event, (yaml.SequenceEndEvent, yaml.MappingEndEvent)):
+            depth -= 1
+
+
+def _check_expansion(root) -> None:
+    """The number of nodes of the document with every alias expanded (an alias bomb of a
+    kilobyte expands to 10⁹), counted once per distinct node; a recursive alias is refused."""
+    size: dict[int, int] = {}
+    stack = [(root, False)]
+    while stack:
+        node, done = stack.pop()
+        if id(node) in size and not done:
+            if size[id(node)] < 0:
+                raise _TooBig(f"line {node.start_mark.line + 1}", "a recursive alias (a value "
+                              "that contains itself)")
+            continue
+        kids = ([x for kv in node.value for x in kv] if isinstance(node, yaml.MappingNode)
+                else node.value if isinstance(node, yaml.SequenceNode) else [])
+        if not done:
+            size[id(node)] = -1                       # in progress
+            stack.append((node, True))
+            stack.extend((k, False) for k in kids)
+        else:
+            size[id(node)] = 1 + sum(size[id(k)] for k in kids)
+            if size[id(node)] > MAX_NODES:
+                raise _TooBig(f"line {node.start_mark.line + 1}", f"more than {MAX_NODES} values "
+                              "once its aliases are expanded (an alias bomb?)")
+
+
+def read_yaml(path, max_bytes: int = MAX_FILE_BYTES):
+    """The YAML document of `path`, read within the limits above; RobotFileError otherwise."""
     path = Path(path)
+    file = str(path)
     try:
-        data = yaml.load(path.read_text(encoding="utf-8"), Loader=_Loader)
+        with path.open("rb") as f:
+            raw = f.read(max_bytes + 1)
     except OSError as e:
-        raise RobotFileError(str(path), "", f"cannot read file ({e.strerror})") from None
+        raise RobotFileError(file, "", f"cannot read file ({e.strerror})") from None
+    if len(raw) > max_bytes:
+        raise RobotFileError(file, "", f"file larger than {max_bytes // 2 ** 20} MiB: "
+                             "not a robot file")
+    try:
+        text = raw.decode("utf-8")
     except UnicodeDecodeError as e:
-        raise RobotFileError(str(path), "", f"not UTF-8 text (byte {e.start})") from None
+        raise RobotFileError(file, "", f"not UTF-8 text (byte {e.start})") from None
+    try:
+        _check_events(text)
+        loader = _Loader(text)
+        try:
+            node = loader.get_single_node()
+            if node is None:
+                return None
+            _check_expansion(node)
+            return loader.construct_document(node)
+        finally:
+            loader.dispose()
+    except _TooBig as e:
+        raise RobotFileError(file, e.where, e.message) from None
     except yaml.YAMLError as e:
         mark = getattr(e, "problem_mark", None)
         where = f"line {mark.line + 1}" if mark else ""
-        raise RobotFileError(str(path), where, f"not valid YAML ({getattr(e, 'problem', e)})") from None
-    return robot_from_dict(data, str(path))
+        problem = getattr(e, "problem", None) or str(e)
+        raise RobotFileError(file, where, f"not valid YAML ({shown(problem)})") from None
+    except (ValueError, OverflowError, RecursionError, MemoryError) as e:   # inside PyYAML
+        raise RobotFileError(file, "", f"cannot read the YAML ({shown(type(e).__name__)}: "
+                             f"{shown(str(e))})") from None
+
+
+# -- the description: what the file says, exactly ---------------------------------------------
+
+@dataclass(frozen=True)
+class Value:
+    """One numeric field as written: its expression tree (a number is an `ast.Constant`) and its
+    value in floating point, before any unit (an angle in degrees is still in degrees)."""
+    tree: ast.expr
+    value: float
+
+    @staticmethod
+    def of(x: float) -> "Value":
+        return Value(ast.Constant(x), float(x))
+
+
+ZERO = Value.of(0)
+
+
+@dataclass(frozen=True)
+class LinkRow:
+    name: str
+    mass: Value | None = None                       # with com and inertia, or
+    com: tuple[Value, ...] = (ZERO, ZERO, ZERO)     # frame i
+    inertia: tuple[tuple[Value, ...], ...] = ((ZERO,) * 3,) * 3    # about the COM, 3x3
+    pseudo_inertia: tuple[tuple[Value, ...], ...] | None = None    # 4x4, instead of the above
+
+
+@dataclass(frozen=True)
+class JointRow:
+    name: str
+    type: str                                       # "revolute" | "prismatic"
+    theta: Value                                    # angle
+    d: Value
+    a: Value
+    alpha: Value                                    # angle
+    limits: tuple[Value, Value] | None              # angles for a revolute joint
+    link: LinkRow
+
+
+@dataclass(frozen=True)
+class Description:
+    """A robot file's content, checked: numbers as exact as the file wrote them."""
+    file: str
+    name: str
+    convention: str                                 # "dh" | "mdh"
+    degrees: bool                                   # angles: deg
+    parameters: dict                                # name -> Value, in the file's order
+    gravity: tuple[Value, Value, Value]
+    base_xyz: tuple[Value, Value, Value]
+    base_rpy: tuple[Value, Value, Value]            # angles
+    allow_nonphysical: bool
+    joints: tuple[JointRow, ...]
+
+
+_DESCRIPTIONS: dict[int, Description] = {}
+
+
+def description_of(robot: Robot) -> Description | None:
+    """The description a robot was built from by `load_robot_file`, if it still is that robot."""
+    return _DESCRIPTIONS.get(id(robot))
+
+
+def load_robot_file(path) -> Robot:
+    desc = describe(read_yaml(path), str(path))
+    robot = build_robot(desc)
+    try:                                    # remember what it was built from, while it lives
+        weakref.finalize(robot, _DESCRIPTIONS.pop, id(robot), None)
+        _DESCRIPTIONS[id(robot)] = desc
+    except TypeError:                       # a Robot that takes no weak references
+        pass
+    return robot
 
 
 def robot_from_dict(data, file: str = "<robot>") -> Robot:
-    return _Reader(file).robot(data)
+    return build_robot(describe(data, file))
+
+
+def describe_file(path) -> Description:
+    return describe(read_yaml(path), str(path))
+
+
+def describe(data, file: str = "<robot>") -> Description:
+    """The checked content of a robot file (parsed YAML): RobotFileError on any mistake."""
+    return _Reader(file).description(data)
 
 
 class _Reader:
@@ -78,176 +261,230 @@ class _Reader:
             self.fail(where, f"expected a mapping, got {type(d).__name__}")
         for k in d:
             if k not in allowed:
-                self.fail(f"{where}.{k}" if where else str(k),
+                self.fail(f"{where}.{shown(k)}" if where else shown(k),
                           f"unknown field (expected one of: {', '.join(sorted(allowed))})")
         for k in required:
             if k not in d:
                 self.fail(where, f"missing required field '{k}'")
 
-    def number(self, v, where) -> float:
+    def string(self, v, where) -> str:
+        if not isinstance(v, str) or not v.strip():
+            self.fail(where, f"expected a non-empty string, got {shown(v)}")
+        return v
+
+    def value(self, v, where, bound: float | None = MAX_MAGNITUDE) -> Value:
+        """A numeric field: a number, a parameter name or an expression; finite, |x| ≤ bound."""
         if isinstance(v, bool) or v is None:
-            self.fail(where, f"expected a number, parameter name or expression, got {v!r}")
-        if isinstance(v, (int, float)):
-            x = float(v)
+            self.fail(where, f"expected a number, parameter name or expression, got {shown(v)}")
+        if isinstance(v, int):
+            tree = ast.Constant(v)
+        elif isinstance(v, float):
+            tree = ast.Constant(float(v))
         elif isinstance(v, str):
             try:
-                x = evaluate(v, self.names)
+                tree = parse(v)
             except ExprError as e:
                 self.fail(where, str(e))
-            except (OverflowError, ValueError) as e:
-                self.fail(where, f"cannot evaluate '{v}' ({e})")
         else:
             self.fail(where, f"expected a number, got {type(v).__name__}")
+        try:
+            x = float(fold(tree, self.names, text=v if isinstance(v, str) else repr(v)))
+        except ExprError as e:
+            self.fail(where, str(e))
+        except OverflowError:
+            self.fail(where, f"{shown(v)} is too large for a floating-point number")
         if not math.isfinite(x):
-            self.fail(where, f"expected a finite number, got {x}")
-        return x
+            self.fail(where, f"expected a finite number, got {shown(v)}")
+        if bound is not None and abs(x) > bound:
+            self.fail(where, f"|{x:.3g}| exceeds {bound:.0e}, the largest magnitude a robot file "
+                      "may hold (robots/README.md, Limits)")
+        return Value(tree, x)
 
-    def vector(self, v, n, where) -> np.ndarray:
+    def vector(self, v, n, where) -> tuple[Value, ...]:
         if not isinstance(v, (list, tuple)) or len(v) != n:
-            self.fail(where, f"expected a list of {n} numbers, got {v!r}")
-        return np.array([self.number(x, f"{where}[{k}]") for k, x in enumerate(v)])
+            self.fail(where, f"expected a list of {n} numbers, got {shown(v)}")
+        return tuple(self.value(x, f"{where}[{k}]") for k, x in enumerate(v))
 
-    def matrix(self, v, n, where) -> np.ndarray:
+    def matrix(self, v, n, where) -> tuple[tuple[Value, ...], ...]:
         if not isinstance(v, (list, tuple)) or len(v) != n:
             self.fail(where, f"expected a {n}x{n} matrix (a list of {n} rows)")
-        return np.array([self.vector(r, n, f"{where}[{k}]") for k, r in enumerate(v)])
+        return tuple(self.vector(r, n, f"{where}[{k}]") for k, r in enumerate(v))
 
     # -- the file ------------------------------------------------------------------
-    def robot(self, data) -> Robot:
+    def description(self, data) -> Description:
         if data is None:
             self.fail("", "file is empty")
         self.check_fields(data, TOP_FIELDS, "", required=("name", "joints"))
-        name = data["name"]
-        if not isinstance(name, str) or not name.strip():
-            self.fail("name", "expected a non-empty string")
+        name = self.string(data["name"], "name").strip()
         conv = data.get("convention", "dh")
         if conv not in ("dh", "mdh"):
-            self.fail("convention", f"expected 'dh' or 'mdh', got {conv!r}")
+            self.fail("convention", f"expected 'dh' or 'mdh', got {shown(conv)}")
         angles = data.get("angles", "rad")
         if angles not in ("deg", "rad"):
-            self.fail("angles", f"expected 'deg' or 'rad', got {angles!r}")
-        self.unit = math.pi / 180 if angles == "deg" else 1.0
+            self.fail("angles", f"expected 'deg' or 'rad', got {shown(angles)}")
         params = data.get("parameters") or {}
         if not isinstance(params, dict):
             self.fail("parameters", "expected a mapping of name: value")
+        values = {}
         for k, v in params.items():          # later parameters may use earlier ones
             if not isinstance(k, str) or not k.isidentifier() or keyword.iskeyword(k):
-                self.fail(f"parameters.{k}", "expected an identifier as parameter name")
+                self.fail(f"parameters.{shown(k)}", "expected an identifier as parameter name")
             if k in RESERVED:
                 self.fail(f"parameters.{k}", f"'{k}' is a built-in constant or function of "
                           "expressions; choose another name")
-            self.names[k] = self.number(v, f"parameters.{k}")
-        g = self.vector(data.get("gravity", [0, 0, -9.81]), 3, "gravity")
-        base = np.eye(4)
+            values[k] = self.value(v, f"parameters.{shown(k)}", bound=None)
+            self.names[k] = values[k].value
+        gravity = self.vector(data.get("gravity", [0, 0, -9.81]), 3, "gravity")
+        xyz, rpy = (ZERO,) * 3, (ZERO,) * 3
         if "base" in data:
             b = data["base"]
             self.check_fields(b, {"xyz", "rpy"}, "base")
-            base = tf.pose(self.vector(b.get("xyz", [0, 0, 0]), 3, "base.xyz"),
-                           self.vector(b.get("rpy", [0, 0, 0]), 3, "base.rpy") * self.unit)
+            xyz = self.vector(b.get("xyz", [0, 0, 0]), 3, "base.xyz")
+            rpy = self.vector(b.get("rpy", [0, 0, 0]), 3, "base.rpy")
         allow = data.get("allow_nonphysical", False)
         if not isinstance(allow, bool):
-            self.fail("allow_nonphysical", f"expected true or false, got {allow!r}")
+            self.fail("allow_nonphysical", f"expected true or false, got {shown(allow)}")
         rows = data["joints"]
         if not isinstance(rows, list) or not rows:
             self.fail("joints", "expected a non-empty list of joints")
-        joints, links, warnings = [], [], []
+        if len(rows) > MAX_JOINTS:
+            self.fail("joints", f"{len(rows)} joints: at most {MAX_JOINTS}")
+        joints, names = [], set()
         for i, row in enumerate(rows):
-            j, l = self.joint(row, i, conv, allow, warnings)
-            if j.name in (x.name for x in joints):
-                self.fail(f"joints[{i}].name", f"duplicate joint name '{j.name}'")
+            j = self.joint(row, i)
+            if j.name in names:
+                self.fail(f"joints[{i}].name", f"duplicate joint name '{shown(j.name)}'")
+            names.add(j.name)
             joints.append(j)
-            links.append(l)
-        return Robot(name=name.strip(), joints=joints, links=links, g=g, base=base,
-                     source=self.file, kind=conv, parameters=dict(self.names), warnings=warnings)
+        return Description(file=self.file, name=name, convention=conv, degrees=angles == "deg",
+                           parameters=values, gravity=gravity, base_xyz=xyz, base_rpy=rpy,
+                           allow_nonphysical=allow, joints=tuple(joints))
 
-    def joint(self, row, i, conv, allow, warnings):
+    def joint(self, row, i) -> JointRow:
         where = f"joints[{i}]"
         if isinstance(row, dict) and isinstance(row.get("name"), str) and row["name"]:
-            where = f"joint '{row['name']}'"         # name the joint as soon as we can
+            where = f"joint '{shown(row['name'])}'"      # name the joint as soon as we can
         self.check_fields(row, JOINT_FIELDS, where, required=("type", "link"))
-        name = row.get("name", f"joint{i + 1}")
-        if not isinstance(name, str) or not name:
-            self.fail(f"{where}.name", f"expected a non-empty string, got {name!r}")
+        name = self.string(row.get("name", f"joint{i + 1}"), f"{where}.name")
         kind = row["type"]
         if kind not in ("revolute", "prismatic"):
-            self.fail(f"{where}.type", f"expected 'revolute' or 'prismatic', got {kind!r}")
-        theta = self.number(row.get("theta", 0), f"{where}.theta") * self.unit
-        d = self.number(row.get("d", 0), f"{where}.d")
-        a = self.number(row.get("a", 0), f"{where}.a")
-        alpha = self.number(row.get("alpha", 0), f"{where}.alpha") * self.unit
-        if conv == "dh":      # A_i = Rz(θ) Tz(d) Tx(a) Rx(α): the joint moves before the rest
-            pre, post = np.eye(4), tf.rot_z(theta) @ tf.trans(z=d) @ tf.trans(x=a) @ tf.rot_x(alpha)
-        else:                 # A_i = Rx(α_{i-1}) Tx(a_{i-1}) Rz(θ) Tz(d)
-            pre, post = tf.rot_x(alpha) @ tf.trans(x=a), tf.rot_z(theta) @ tf.trans(z=d)
+            self.fail(f"{where}.type", f"expected 'revolute' or 'prismatic', got {shown(kind)}")
+        lim = None
         if "limits" in row:
             lim = self.vector(row["limits"], 2, f"{where}.limits")
-            if kind == "revolute":
-                lim = lim * self.unit
-            if not lim[0] < lim[1]:
-                self.fail(f"{where}.limits", f"expected [lower, upper] with lower < upper, got {row['limits']}")
-        else:
-            lim = np.array(DEFAULT_LIMITS[kind])
-        joint = Joint(name=name, type=kind, parent=i - 1, pre=pre, axis=np.array([0, 0, 1.0]),
-                      post=post, limits=(float(lim[0]), float(lim[1])),
-                      dh={"theta": theta, "d": d, "a": a, "alpha": alpha})
-        return joint, self.link(row["link"], f"{where}.link", name, allow, warnings)
+            if not lim[0].value < lim[1].value:
+                self.fail(f"{where}.limits", "expected [lower, upper] with lower < upper, got "
+                          f"[{lim[0].value:g}, {lim[1].value:g}]")
+        return JointRow(name=name, type=kind,
+                        theta=self.value(row.get("theta", 0), f"{where}.theta"),
+                        d=self.value(row.get("d", 0), f"{where}.d"),
+                        a=self.value(row.get("a", 0), f"{where}.a"),
+                        alpha=self.value(row.get("alpha", 0), f"{where}.alpha"),
+                        limits=lim, link=self.link(row["link"], f"{where}.link", name))
 
-    def link(self, d, where, joint_name, allow, warnings) -> Link:
+    def link(self, d, where, joint_name) -> LinkRow:
         self.check_fields(d, LINK_FIELDS, where)
-        name = d.get("name", f"link_{joint_name}")
-        if not isinstance(name, str) or not name:
-            self.fail(f"{where}.name", f"expected a non-empty string, got {name!r}")
-        problem = ""
+        name = self.string(d.get("name", f"link_{joint_name}"), f"{where}.name")
         if "pseudo_inertia" in d:
             if any(k in d for k in ("mass", "com", "inertia")):
                 self.fail(where, "give either pseudo_inertia or mass/com/inertia, not both")
-            J = self.matrix(d["pseudo_inertia"], 4, f"{where}.pseudo_inertia")
-            if not np.allclose(J, J.T, rtol=0, atol=1e-12 * max(1.0, abs(J).max())):
-                self.fail(f"{where}.pseudo_inertia", "expected a symmetric 4x4 matrix")
-            if J[3, 3] < 0:
-                self.fail(f"{where}.pseudo_inertia", f"J[4][4] is the mass: expected >= 0, got {J[3, 3]}")
-            if J[3, 3] == 0 and abs(J).max() > 0:
-                self.fail(f"{where}.pseudo_inertia", "a link with zero mass must have J = 0")
-            eig = np.linalg.eigvalsh(J)
-            if eig.min() < -1e-9 * max(1e-12, abs(eig).max()):
-                problem = f"pseudo_inertia is not positive semidefinite (eigenvalues {_fmt(eig)})"
-            mass, com, inertia = from_pseudo_inertia(J)
-        else:
-            if "mass" not in d:
-                self.fail(where, "missing required field 'mass' (or give pseudo_inertia)")
-            mass = self.number(d["mass"], f"{where}.mass")
-            if mass < 0:
-                self.fail(f"{where}.mass", f"expected a mass >= 0, got {mass}")
-            com = self.vector(d.get("com", [0, 0, 0]), 3, f"{where}.com")
-            inertia = self.inertia(d.get("inertia", np.zeros((3, 3))), f"{where}.inertia")
-        problem = problem or physical_problem(mass, com, inertia)
-        if problem:
-            if not allow:
-                self.fail(where, f"{problem} (set allow_nonphysical: true to accept it)")
-            warnings.append(f"{where}: {problem}")
-        return Link(name=str(name), mass=mass, com=com, inertia=inertia)
+            return LinkRow(name=name, pseudo_inertia=self.matrix(d["pseudo_inertia"], 4,
+                                                                 f"{where}.pseudo_inertia"))
+        if "mass" not in d:
+            self.fail(where, "missing required field 'mass' (or give pseudo_inertia)")
+        mass = self.value(d["mass"], f"{where}.mass")
+        if mass.value < 0:
+            self.fail(f"{where}.mass", f"expected a mass >= 0, got {mass.value:g}")
+        com = self.vector(d.get("com", [0, 0, 0]), 3, f"{where}.com")
+        return LinkRow(name=name, mass=mass, com=com,
+                       inertia=self.inertia(d.get("inertia"), f"{where}.inertia"))
 
-    def inertia(self, v, where) -> np.ndarray:
-        if isinstance(v, np.ndarray):
-            return v
+    def inertia(self, v, where):
+        if v is None:
+            return ((ZERO,) * 3,) * 3
         if isinstance(v, dict):
             for k in v:
                 if k not in INERTIA_KEYS:
-                    self.fail(f"{where}.{k}", f"unknown field (expected {', '.join(INERTIA_KEYS)})")
-            x = {k: self.number(v.get(k, 0), f"{where}.{k}") for k in INERTIA_KEYS}
-            return np.array([[x["ixx"], x["ixy"], x["ixz"]],
-                             [x["ixy"], x["iyy"], x["iyz"]],
-                             [x["ixz"], x["iyz"], x["izz"]]])
+                    self.fail(f"{where}.{shown(k)}", f"unknown field (expected {', '.join(INERTIA_KEYS)})")
+            x = {k: self.value(v.get(k, 0), f"{where}.{k}") for k in INERTIA_KEYS}
+            return ((x["ixx"], x["ixy"], x["ixz"]),
+                    (x["ixy"], x["iyy"], x["iyz"]),
+                    (x["ixz"], x["iyz"], x["izz"]))
         I = self.matrix(v, 3, where)
-        if not np.allclose(I, I.T, rtol=0, atol=1e-12 * max(1.0, abs(I).max())):
+        if not _symmetric(floats(I)):
             self.fail(where, "expected a symmetric 3x3 matrix")
         return I
 
 
+# -- the numeric robot ----------------------------------------------------------------------
+
+def floats(values) -> np.ndarray:
+    """The floating-point values of a Value, or a vector or matrix of them."""
+    if isinstance(values, Value):
+        return np.float64(values.value)
+    return np.array([[x.value for x in r] if isinstance(r, tuple) else r.value for r in values],
+                    dtype=float)
+
+
+def build_robot(desc: Description) -> Robot:
+    """The numeric Robot of a description (floats, SI, radians)."""
+    unit = math.pi / 180 if desc.degrees else 1.0
+    fail = _Reader(desc.file).fail
+    g = floats(desc.gravity)
+    base = tf.pose(floats(desc.base_xyz), floats(desc.base_rpy) * unit)
+    joints, links, warnings = [], [], []
+    for i, row in enumerate(desc.joints):
+        where = f"joint '{shown(row.name)}'"
+        theta, alpha = row.theta.value * unit, row.alpha.value * unit
+        d, a = row.d.value, row.a.value
+        pre, post = tf.dh_placement(desc.convention, theta, d, a, alpha)
+        if row.limits is None:
+            lim = DEFAULT_LIMITS[row.type]
+        else:
+            lim = tuple(floats(row.limits) * (unit if row.type == "revolute" else 1.0))
+        joints.append(Joint(name=row.name, type=row.type, parent=i - 1, pre=pre,
+                            axis=np.array([0, 0, 1.0]), post=post,
+                            limits=(float(lim[0]), float(lim[1])),
+                            dh={"theta": theta, "d": d, "a": a, "alpha": alpha}))
+        links.append(_link(row.link, f"{where}.link", desc.allow_nonphysical, warnings, fail))
+    return Robot(name=desc.name, joints=joints, links=links, g=g, base=base, source=desc.file,
+                 kind=desc.convention, parameters={k: v.value for k, v in desc.parameters.items()},
+                 warnings=warnings)
+
+
+def _link(row: LinkRow, where, allow, warnings, fail) -> Link:
+    problem = ""
+    if row.pseudo_inertia is not None:
+        J = floats(row.pseudo_inertia)
+        if not _symmetric(J):
+            fail(f"{where}.pseudo_inertia", "expected a symmetric 4x4 matrix")
+        if J[3, 3] < 0:
+            fail(f"{where}.pseudo_inertia", f"J[4][4] is the mass: expected >= 0, got {J[3, 3]:g}")
+        if J[3, 3] == 0 and abs(J).max() > 0:
+            fail(f"{where}.pseudo_inertia", "a link with zero mass must have J = 0")
+        eig = np.linalg.eigvalsh(J)
+        if eig.min() < -1e-9 * max(1e-12, abs(eig).max()):
+            problem = f"pseudo_inertia is not positive semidefinite (eigenvalues {_fmt(eig)})"
+        mass, com, inertia = from_pseudo_inertia(J)
+    else:
+        mass, com, inertia = row.mass.value, floats(row.com), floats(row.inertia)
+    problem = problem or physical_problem(mass, com, inertia)
+    if problem:
+        if not allow:
+            fail(where, f"{problem} (set allow_nonphysical: true to accept it)")
+        warnings.append(f"{where}: {problem}")
+    return Link(name=str(row.name), mass=float(mass), com=com, inertia=inertia)
+
+
+def _symmetric(A) -> bool:
+    return bool(np.allclose(A, A.T, rtol=0, atol=1e-12 * max(1.0, abs(A).max())))
+
+
 def physical_problem(mass, com, inertia) -> str:
-    """'' if (mass, com, inertia) is a physically possible rigid body, else what is wrong."""
+    """'' if (mass, com, inertia) is a physically possible rigid body, else what is wrong.
+    The values must be finite and at most MAX_MAGNITUDE-sized (the loaders see to it)."""
     if mass < 0:
-        return f"mass {mass} < 0"
+        return f"mass {mass:g} < 0"
     eig = np.linalg.eigvalsh(0.5 * (inertia + inertia.T))
     scale = max(1e-12, abs(eig).max())
     if eig.min() < -1e-9 * scale:

@@ -4,25 +4,37 @@ from __future__ import annotations
 import numpy as np
 
 
-def rot_x(a: float) -> np.ndarray:
-    c, s = np.cos(a), np.sin(a)
-    return np.array([[1, 0, 0, 0], [0, c, -s, 0], [0, s, c, 0], [0, 0, 0, 1.0]])
+class Numeric:
+    """The arithmetic of the transforms below: floats and numpy arrays. `lagdyn.closed_form.exact`
+    passes an exact one (SymPy's cos, sin and Matrix), so each transform is written once."""
+    cos, sin = staticmethod(np.cos), staticmethod(np.sin)
+
+    @staticmethod
+    def matrix(rows):
+        return np.array(rows, dtype=float)
 
 
-def rot_y(a: float) -> np.ndarray:
-    c, s = np.cos(a), np.sin(a)
-    return np.array([[c, 0, s, 0], [0, 1, 0, 0], [-s, 0, c, 0], [0, 0, 0, 1.0]])
+def rot_x(a: float, lib=Numeric) -> np.ndarray:
+    c, s = lib.cos(a), lib.sin(a)
+    return lib.matrix([[1, 0, 0, 0], [0, c, -s, 0], [0, s, c, 0], [0, 0, 0, 1]])
 
 
-def rot_z(a: float) -> np.ndarray:
-    c, s = np.cos(a), np.sin(a)
-    return np.array([[c, -s, 0, 0], [s, c, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1.0]])
+def rot_y(a: float, lib=Numeric) -> np.ndarray:
+    c, s = lib.cos(a), lib.sin(a)
+    return lib.matrix([[c, 0, s, 0], [0, 1, 0, 0], [-s, 0, c, 0], [0, 0, 0, 1]])
 
 
-def trans(x: float = 0.0, y: float = 0.0, z: float = 0.0) -> np.ndarray:
-    T = np.eye(4)
-    T[:3, 3] = (x, y, z)
-    return T
+def rot_z(a: float, lib=Numeric) -> np.ndarray:
+    c, s = lib.cos(a), lib.sin(a)
+    return lib.matrix([[c, -s, 0, 0], [s, c, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]])
+
+
+def trans(x: float = 0.0, y: float = 0.0, z: float = 0.0, lib=Numeric) -> np.ndarray:
+    return lib.matrix([[1, 0, 0, x], [0, 1, 0, y], [0, 0, 1, z], [0, 0, 0, 1]])
+
+
+def identity(lib=Numeric) -> np.ndarray:
+    return trans(lib=lib)
 
 
 def rpy_matrix(rpy) -> np.ndarray:
@@ -31,11 +43,22 @@ def rpy_matrix(rpy) -> np.ndarray:
     return (rot_z(y) @ rot_y(p) @ rot_x(r))[:3, :3]
 
 
-def pose(xyz, rpy) -> np.ndarray:
-    T = np.eye(4)
-    T[:3, :3] = rpy_matrix(rpy)
-    T[:3, 3] = xyz
-    return T
+def pose(xyz, rpy, lib=Numeric) -> np.ndarray:
+    """Translation xyz, then rotation Rz(yaw) Ry(pitch) Rx(roll) (URDF's <origin>, a base)."""
+    r, p, y = rpy
+    return trans(*xyz, lib=lib) @ rot_z(y, lib) @ rot_y(p, lib) @ rot_x(r, lib)
+
+
+def dh_placement(convention: str, theta, d, a, alpha, lib=Numeric):
+    """(pre, post) of a DH row (see model.py), in the arithmetic `lib`:
+    standard DH  A_i = Rz(q) · Rz(θ) Tz(d) Tx(a) Rx(α)         (the joint moves first)
+    modified DH  A_i = Rx(α) Tx(a) · Rz(q) · Rz(θ) Tz(d)     (Craig's)"""
+    if convention == "dh":
+        return identity(lib), (rot_z(theta, lib) @ trans(z=d, lib=lib) @ trans(x=a, lib=lib)
+                               @ rot_x(alpha, lib))
+    if convention == "mdh":
+        return rot_x(alpha, lib) @ trans(x=a, lib=lib), rot_z(theta, lib) @ trans(z=d, lib=lib)
+    raise ValueError(f"unknown DH convention {convention!r}")
 
 
 def inv(T: np.ndarray) -> np.ndarray:

@@ -1,11 +1,13 @@
 """A robot's data as exact SymPy values: the joint placements and link pseudo-inertias of the
 robot file, with the kept parameters as symbols and every other value an exact number.
 
-A robot file is read again (the `Robot` holds only floats): its decimals become exact rationals
+Built from the `Description` that `lagdyn.robotfile` read the robot from (the one reader of
+robot files, so a new field is read in one place): its decimals become exact rationals
 (0.4318 → 2159/5000), angles in degrees exact multiples of π (−90 → −π/2, so cos and sin
-evaluate exactly), expressions such as ``L1/2`` SymPy expressions over the parameters.
-A URDF, or a robot built in memory, has no parameters: its numbers are taken from the `Robot`
-as they are (floats), and only the joint variables are symbols.
+evaluate exactly), expression trees SymPy expressions over the parameters, folded by the same
+`lagdyn.expr.fold` as the floats with the exact arithmetic below. A URDF, or a robot built in
+memory, has no parameters: its numbers are taken from the `Robot` as they are (floats), and
+only the joint variables are symbols.
 """
 from __future__ import annotations
 
@@ -16,17 +18,51 @@ from pathlib import Path
 
 import numpy as np
 import sympy as sp
-import yaml
 
-from ..errors import RobotFileError
+from .. import transforms as tf
+from ..errors import RobotFileError, UsageError
+from ..expr import Arithmetic, ExprError, fold
 from ..model import Robot, joint_path
+from ..robotfile import Description, Value, description_of, describe_file
 
-# names of the robot-file expression language (lagdyn/expr.py), as SymPy objects
-_FUNCS = {"sqrt": sp.sqrt, "sin": sp.sin, "cos": sp.cos, "tan": sp.tan, "abs": sp.Abs,
-          "radians": lambda x: x * sp.pi / 180, "degrees": lambda x: x * 180 / sp.pi}
-_CONSTS = {"pi": sp.pi, "e": sp.E}
-_BINARY = {ast.Add: lambda a, b: a + b, ast.Sub: lambda a, b: a - b,
-           ast.Mult: lambda a, b: a * b, ast.Div: lambda a, b: a / b, ast.Pow: lambda a, b: a ** b}
+SMALL_POWER = 64            # exact powers up to this exponent; beyond, floats (see _power)
+
+
+def _power(a, b):
+    """a ** b, exactly unless both are numbers and the exponent is not a small rational
+    (1.0001 ** 1e6 is a finite float and a rational of millions of digits)."""
+    if a.is_number and b.is_number and not (b.is_Rational and abs(b.p) <= SMALL_POWER
+                                            and b.q <= SMALL_POWER):
+        return sp.Float(float(a) ** float(b))
+    return a ** b
+
+
+def exact_number(x):
+    """A float as the exact decimal it prints as (0.1 → 1/10); ints stay ints."""
+    if isinstance(x, (int, np.integer)) and not isinstance(x, bool):
+        return sp.Integer(int(x))
+    return sp.Rational(repr(float(x)))
+
+
+# the robot-file expression language (lagdyn/expr.py) in exact arithmetic
+EXACT = Arithmetic(
+    number=exact_number,
+    functions={"sqrt": sp.sqrt, "sin": sp.sin, "cos": sp.cos, "tan": sp.tan, "abs": sp.Abs,
+               "radians": lambda x: x * sp.pi / 180, "degrees": lambda x: x * 180 / sp.pi},
+    constants={"pi": sp.pi, "e": sp.E},
+    binary={ast.Add: lambda a, b: a + b, ast.Sub: lambda a, b: a - b,
+            ast.Mult: lambda a, b: a * b, ast.Div: lambda a, b: a / b, ast.Pow: _power})
+
+
+class Exact:
+    """The exact arithmetic of lagdyn.transforms (its transforms with SymPy values)."""
+    cos, sin = staticmethod(sp.cos), staticmethod(sp.sin)
+
+    @staticmethod
+    def matrix(rows):
+        return sp.Matrix(rows)
+
+
 # names a joint symbol may not take (they would clash in printed formulas or generated code)
 _RESERVED = {"g", "pi", "e", "E", "I", "S", "N", "O", "Q", "np", "numpy", "math", "q", "qd", "qdd",
              "params", "out", "tau"}
@@ -70,9 +106,15 @@ def exact_robot(robot: Robot, keep=None) -> ExactRobot:
     keep=None keeps every parameter of the robot file; `g` may be kept too (unless the file has a
     parameter of that name): gravity is then g times the file's gravity direction. A robot that
     does not come from a robot file has no parameters to keep, only `g`."""
+    desc, problem = description_of(robot), ""
     source = Path(robot.source) if robot.source else None
-    from_file = (robot.kind in ("dh", "mdh") and source is not None and source.is_file()
-                 and source.suffix.lower() in (".yaml", ".yml"))
+    if desc is None and robot.kind in ("dh", "mdh") and source is not None and source.is_file() \
+            and source.suffix.lower() in (".yaml", ".yml"):
+        try:                          # a robot made by a copy: its file, through the same reader
+            desc = describe_file(source)
+        except RobotFileError as e:
+            problem = f"it cannot be read again ({e.message})"
+    from_file = desc is not None or bool(problem)
     explicit = keep is not None
     if keep is None:
         keep = list(robot.parameters) if from_file else []
@@ -81,15 +123,16 @@ def exact_robot(robot: Robot, keep=None) -> ExactRobot:
     for k in keep:
         if k not in known:
             expected = ", ".join([p for p in robot.parameters if p in known] + ["g"])
-            raise RobotFileError(robot.source or robot.name, "--keep",
-                                 f"'{k}' is not a parameter of this robot (expected some of: {expected})")
+            raise UsageError("--keep", f"'{k}' is not a parameter of {robot.name} "
+                             f"(expected some of: {expected})")
     if not from_file:
         return _from_numbers(robot, keep)
-    try:
-        ex = _FileReader(robot, keep).read(source)
-        problem = _mismatch(ex, robot)
-    except (KeyError, IndexError, TypeError, AttributeError, ValueError) as e:
-        problem = f"it cannot be read again ({e})"       # edited since it was loaded
+    if desc is not None:
+        try:
+            ex = _from_description(desc, robot, keep)
+            problem = _mismatch(ex, robot)
+        except (ExprError, KeyError, ValueError, TypeError) as e:
+            problem = f"it cannot be read exactly ({e})"
     if not problem:
         return ex
     if explicit and [k for k in keep if k != "g"]:
@@ -100,33 +143,7 @@ def exact_robot(robot: Robot, keep=None) -> ExactRobot:
     return ex
 
 
-# -- exact 4x4 transforms (lagdyn/transforms.py with SymPy) ---------------------------------------
-
-def rot_x(a):
-    c, s = sp.cos(a), sp.sin(a)
-    return sp.Matrix([[1, 0, 0, 0], [0, c, -s, 0], [0, s, c, 0], [0, 0, 0, 1]])
-
-
-def rot_y(a):
-    c, s = sp.cos(a), sp.sin(a)
-    return sp.Matrix([[c, 0, s, 0], [0, 1, 0, 0], [-s, 0, c, 0], [0, 0, 0, 1]])
-
-
-def rot_z(a):
-    c, s = sp.cos(a), sp.sin(a)
-    return sp.Matrix([[c, -s, 0, 0], [s, c, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]])
-
-
-def trans(x=0, y=0, z=0):
-    return sp.Matrix([[1, 0, 0, x], [0, 1, 0, y], [0, 0, 1, z], [0, 0, 0, 1]])
-
-
-def pose(xyz, rpy):
-    """URDF-style placement: translation xyz, rotation Rz(yaw) Ry(pitch) Rx(roll)."""
-    T = rot_z(rpy[2]) * rot_y(rpy[1]) * rot_x(rpy[0])
-    T[:3, 3] = sp.Matrix(xyz)
-    return T
-
+# -- exact values ----------------------------------------------------------------------------
 
 def pseudo_inertia(mass, com, inertia) -> sp.Matrix:
     """J = [[Σ, m c], [m cᵀ, m]], Σ = ½ tr(I_o) 1 − I_o, I_o = I_c + m(|c|² 1 − c cᵀ) (as model.py)."""
@@ -138,13 +155,6 @@ def pseudo_inertia(mass, com, inertia) -> sp.Matrix:
     J[3, :3] = J[:3, 3].T
     J[3, 3] = mass
     return J
-
-
-def exact_number(x):
-    """A float as the exact decimal it prints as (0.1 → 1/10); ints stay ints."""
-    if isinstance(x, (int, np.integer)) and not isinstance(x, bool):
-        return sp.Integer(int(x))
-    return sp.Rational(repr(float(x)))
 
 
 def joint_symbol_name(name: str, i: int, taken: set[str]) -> str:
@@ -159,109 +169,47 @@ def joint_symbol_name(name: str, i: int, taken: set[str]) -> str:
     return k
 
 
-# -- robot files --------------------------------------------------------------------------------
+# -- robot files: from the reader's description ------------------------------------------------
 
-class _FileReader:
-    """The fields of a robot file as SymPy values; the file was validated when it was loaded."""
-
-    def __init__(self, robot: Robot, keep):
-        self.robot = robot
-        self.keep = keep
-        self.names: dict[str, sp.Expr] = {}
-
-    def read(self, path: Path) -> ExactRobot:
-        self.file = str(path)
-        try:
-            data = yaml.safe_load(path.read_text(encoding="utf-8"))
-        except (OSError, yaml.YAMLError) as e:
-            raise RobotFileError(self.file, "", f"cannot read the file again ({e})") from None
-        params, values = {}, {}
-        for k, v in (data.get("parameters") or {}).items():
-            if k in self.keep:
-                params[k] = self.names[k] = sp.Symbol(k)
-                values[params[k]] = float(self.robot.parameters[k])
-            else:
-                self.names[k] = self.value(v, f"parameters.{k}")
-        unit = sp.pi / 180 if data.get("angles", "rad") == "deg" else sp.Integer(1)
-        g = sp.Matrix([self.value(x, f"gravity[{k}]")
-                       for k, x in enumerate(data.get("gravity", [0, 0, -9.81]))])
-        if "g" in self.keep and "g" not in params:
-            params["g"] = g_sym = sp.Symbol("g")
-            values[g_sym] = float(np.linalg.norm(self.robot.g))
-            norm = sp.sqrt(sum(x ** 2 for x in g))
-            g = g / norm * g_sym if norm != 0 else g
-        base = sp.eye(4)
-        if "base" in data:
-            b = data["base"]
-            base = pose([self.value(x, "base.xyz") for x in b.get("xyz", [0, 0, 0])],
-                        [self.value(x, "base.rpy") * unit for x in b.get("rpy", [0, 0, 0])])
-        conv = data.get("convention", "dh")
-        joints, Js, taken = [], [], set(self.names) | {"g"}
-        for i, row in enumerate(data["joints"]):
-            name = row.get("name", f"joint{i + 1}")
-            where = f"joint '{name}'"
-            theta = self.value(row.get("theta", 0), f"{where}.theta") * unit
-            d = self.value(row.get("d", 0), f"{where}.d")
-            a = self.value(row.get("a", 0), f"{where}.a")
-            alpha = self.value(row.get("alpha", 0), f"{where}.alpha") * unit
-            if conv == "dh":        # A_i = Rz(q) · Rz(θ) Tz(d) Tx(a) Rx(α)
-                pre, post = sp.eye(4), rot_z(theta) * trans(z=d) * trans(x=a) * rot_x(alpha)
-            else:                   # A_i = Rx(α) Tx(a) · Rz(q) · Rz(θ) Tz(d)
-                pre, post = rot_x(alpha) * trans(x=a), rot_z(theta) * trans(z=d)
-            sym = joint_symbol_name(name, i, taken)
-            taken.add(sym)
-            joints.append(ExactJoint(name=sym, type=row["type"], parent=i - 1, pre=pre,
-                                     axis=sp.Matrix([0, 0, 1]), post=post))
-            Js.append(self.link(row["link"], f"{where}.link"))
-        return ExactRobot(name=self.robot.name, kind=conv, joints=joints, J=Js, g=g, base=base,
-                          params=params, values=values, exact=True)
-
-    def link(self, d, where) -> sp.Matrix:
-        if "pseudo_inertia" in d:
-            return sp.Matrix([[self.value(x, f"{where}.pseudo_inertia") for x in row]
-                              for row in d["pseudo_inertia"]])
-        mass = self.value(d["mass"], f"{where}.mass")
-        com = [self.value(x, f"{where}.com") for x in d.get("com", [0, 0, 0])]
-        I = d.get("inertia")
-        if I is None:
-            I = sp.zeros(3, 3)
-        elif isinstance(I, dict):
-            x = {k: self.value(I.get(k, 0), f"{where}.inertia.{k}")
-                 for k in ("ixx", "iyy", "izz", "ixy", "ixz", "iyz")}
-            I = sp.Matrix([[x["ixx"], x["ixy"], x["ixz"]], [x["ixy"], x["iyy"], x["iyz"]],
-                           [x["ixz"], x["iyz"], x["izz"]]])
+def _from_description(desc: Description, robot: Robot, keep) -> ExactRobot:
+    names: dict[str, sp.Expr] = {}
+    params, values = {}, {}
+    for k, v in desc.parameters.items():          # in order: later ones may use earlier ones
+        if k in keep:
+            params[k] = names[k] = sp.Symbol(k)
+            values[params[k]] = float(v.value)
         else:
-            I = sp.Matrix([[self.value(x, f"{where}.inertia") for x in row] for row in I])
-        return pseudo_inertia(mass, com, I)
+            names[k] = fold(v.tree, names, EXACT)
 
-    def value(self, v, where) -> sp.Expr:
-        if isinstance(v, (int, float)) and not isinstance(v, bool):
-            return exact_number(v)
-        if isinstance(v, str):
-            try:
-                return self.expr(ast.parse(v.strip(), mode="eval").body, v)
-            except (SyntaxError, ValueError) as e:
-                raise RobotFileError(self.file, where, f"cannot read '{v}' ({e})") from None
-        raise RobotFileError(self.file, where, f"expected a number or expression, got {v!r}")
+    def val(v: Value):
+        return fold(v.tree, names, EXACT)
 
-    def expr(self, node, text):
-        if isinstance(node, ast.Constant) and isinstance(node.value, (int, float)) \
-                and not isinstance(node.value, bool):
-            return exact_number(node.value)
-        if isinstance(node, ast.Name):
-            if node.id in self.names:
-                return self.names[node.id]
-            if node.id in _CONSTS:
-                return _CONSTS[node.id]
-        if isinstance(node, ast.BinOp) and type(node.op) in _BINARY:
-            return _BINARY[type(node.op)](self.expr(node.left, text), self.expr(node.right, text))
-        if isinstance(node, ast.UnaryOp) and isinstance(node.op, (ast.UAdd, ast.USub)):
-            x = self.expr(node.operand, text)
-            return -x if isinstance(node.op, ast.USub) else x
-        if (isinstance(node, ast.Call) and isinstance(node.func, ast.Name)
-                and node.func.id in _FUNCS and len(node.args) == 1 and not node.keywords):
-            return _FUNCS[node.func.id](self.expr(node.args[0], text))
-        raise ValueError(f"'{text}' is not an expression of numbers and parameters")
+    def vals(vs):
+        return [val(v) if isinstance(v, Value) else vals(v) for v in vs]
+
+    unit = sp.pi / 180 if desc.degrees else sp.Integer(1)
+    g = sp.Matrix(vals(desc.gravity))
+    if "g" in keep and "g" not in params:
+        params["g"] = g_sym = sp.Symbol("g")
+        values[g_sym] = float(np.linalg.norm(robot.g))
+        norm = sp.sqrt(sum(x ** 2 for x in g))
+        g = g / norm * g_sym if norm != 0 else g
+    base = tf.pose(vals(desc.base_xyz), [x * unit for x in vals(desc.base_rpy)], lib=Exact)
+    joints, Js, taken = [], [], set(names) | {"g"}
+    for i, row in enumerate(desc.joints):
+        pre, post = tf.dh_placement(desc.convention, val(row.theta) * unit, val(row.d), val(row.a),
+                                    val(row.alpha) * unit, lib=Exact)
+        sym = joint_symbol_name(row.name, i, taken)
+        taken.add(sym)
+        joints.append(ExactJoint(name=sym, type=row.type, parent=i - 1, pre=pre,
+                                 axis=sp.Matrix([0, 0, 1]), post=post))
+        link = row.link
+        if link.pseudo_inertia is not None:
+            Js.append(sp.Matrix(vals(link.pseudo_inertia)))
+        else:
+            Js.append(pseudo_inertia(val(link.mass), vals(link.com), sp.Matrix(vals(link.inertia))))
+    return ExactRobot(name=robot.name, kind=desc.convention, joints=joints, J=Js, g=g, base=base,
+                      params=params, values=values, exact=True)
 
 
 def _mismatch(ex: ExactRobot, robot: Robot) -> str:

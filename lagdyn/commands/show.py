@@ -6,13 +6,15 @@ from rich.console import Console
 from rich.table import Table
 
 import lagdyn
+from lagdyn.commands import finite_number, seed
+from lagdyn.errors import UsageError
 
 
 def add_arguments(p):
     p.add_argument("robot", nargs="?", default="course_rp", help="robot file, URDF or bundled name")
-    p.add_argument("--q", type=float, nargs="+", help="configuration (SI); default: a sample")
-    p.add_argument("--qd", type=float, nargs="+", help="joint velocities; default: a sample")
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--q", type=finite_number, nargs="+", help="configuration (SI); default: a sample")
+    p.add_argument("--qd", type=finite_number, nargs="+", help="joint velocities; default: a sample")
+    p.add_argument("--seed", type=seed, default=0, help="seed of the sampled state (default 0)")
 
 
 def run(args) -> int:
@@ -22,7 +24,8 @@ def run(args) -> int:
     qd = np.array(args.qd) if args.qd else rng.normal(size=robot.dof)
     for name, v in (("--q", q), ("--qd", qd)):
         if v.shape != (robot.dof,):
-            raise lagdyn.RobotFileError(args.robot, name, f"expected {robot.dof} values, got {v.size}")
+            raise UsageError(name, f"expected {robot.dof} values (one per joint of {robot.name}), "
+                             f"got {v.size}")
     console = Console()
     console.print(joint_table(robot))
     np.set_printoptions(precision=6, suppress=True, linewidth=120)

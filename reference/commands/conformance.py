@@ -6,7 +6,7 @@ from __future__ import annotations
 import shlex
 from pathlib import Path
 
-from lagdyn.commands import whole_number
+from lagdyn.commands import seed, whole_number
 from lagdyn.files import write_atomic
 
 
@@ -14,7 +14,7 @@ def add_arguments(p):
     p.add_argument("--samples", type=whole_number(3), default=200,
                    help="states per robot for the lagdyn API (default 200; the literal L1–L10 path "
                         "uses fewer on large robots)")
-    p.add_argument("--seed", type=int, default=0, help="seed of the sampled states (default 0)")
+    p.add_argument("--seed", type=seed, default=0, help="seed of the sampled states (default 0)")
     p.add_argument("--out", type=Path, default=Path("reports/conformance.md"),
                    help="output file (default reports/conformance.md)")
 

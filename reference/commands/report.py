@@ -8,7 +8,7 @@ import sys
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
-from lagdyn.commands import positive_number, subset_of, whole_number
+from lagdyn.commands import positive_number, seed, subset_of, whole_number
 
 DEFAULT_ROBOTS = ("course_rp", "panda")       # the course's worked example and one standard arm
 ENGINES = ("pinocchio", "mujoco")              # == reference.ENGINES, without importing the engines
@@ -20,7 +20,7 @@ def add_arguments(p):
                    help="robot file (.yaml), URDF or a name from `lagdyn robots`; "
                         f"default: {' and '.join(DEFAULT_ROBOTS)}")
     p.add_argument("--samples", type=whole_number(1), default=1000, help="states to compare (default 1000)")
-    p.add_argument("--seed", type=int, default=0, help="seed of the sampled states (default 0)")
+    p.add_argument("--seed", type=seed, default=0, help="seed of the sampled states (default 0)")
     p.add_argument("--engines", type=subset_of(ENGINES), default=ENGINES,
                    help="comma-separated engines to compare with (default pinocchio,mujoco)")
     p.add_argument("--out", type=Path, default=Path("reports"), help="output folder (default reports/)")
