@@ -40,9 +40,9 @@ INERTIA_KEYS = ("ixx", "iyy", "izz", "ixy", "ixz", "iyz")
 DEFAULT_LIMITS = {"revolute": (-math.pi, math.pi), "prismatic": (0.0, 1.0)}
 
 # Limits on what a robot file may hold (robots/README.md, "Limits")
-MAX_FILE_BYTES = 16 * 2 ** 20      # a 10 000-joint table is about 2 MB
-MAX_DEPTH = 32                     # YAML nesting; a robot file needs 6
-MAX_NODES = 2_000_000              # YAML nodes once aliases are expanded (10 000 joints: ~300 000)
+MAX_FILE_BYTES = 4 * 2 ** 20       # a 10 000-joint table is about 1.5 MB
+MAX_DEPTH = 64                     # YAML nesting; a robot file needs 6 (libyaml stops at 1000)
+MAX_NODES = 1_000_000              # YAML nodes once aliases are expanded (10 000 joints: ~300 000)
 MAX_INT_DIGITS = 30                # a longer integer is no SI quantity of a robot
 MAX_MAGNITUDE = 1e12               # |value| of every numeric field, SI (see the README)
 MAX_JOINTS = 10_000
@@ -86,7 +86,11 @@ class _TooBig(Exception):
 
 
 def _check_events(text: str) -> None:
-    """Nesting depth from the event stream (no recursion, so no depth is too deep to check)."""
+    """Nesting depth from the event stream (no recursion, so no depth is too deep to check).
+    libyaml refuses more than 1000 levels itself, and PyYAML builds objects without recursion
+    from its nodes; the pure-Python composer recurses, so without libyaml it is checked first."""
+    if yaml.__with_libyaml__:
+        return
     depth = 0
     for event in yaml.parse(text, Loader=_Loader):
         if isinstance(event, (yaml.SequenceStartEvent, yaml.MappingStartEvent)):
@@ -146,7 +150,8 @@ def read_yaml(path, max_bytes: int = MAX_FILE_BYTES):
             node = loader.get_single_node()
             if node is None:
                 return None
-            _check_expansion(node)
+            if "&" in text:                 # no anchor, no alias: nothing expands
+                _check_expansion(node)
             return loader.construct_document(node)
         finally:
             loader.dispose()
