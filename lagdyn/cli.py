@@ -21,9 +21,16 @@ COMMANDS = {
 }
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse, with a bad option reported in one line (no usage block), exit status 2."""
+
+    def error(self, message):
+        self.exit(2, f"{self.prog}: {' '.join(message.split())} (see {self.prog} --help)\n")
+
+
 def build_parser(commands: dict) -> argparse.ArgumentParser:
     from . import __version__
-    parser = argparse.ArgumentParser(prog="lagdyn", description=(
+    parser = _Parser(prog="lagdyn", description=(
         "Dynamic models τ = M(q) q̈ + C(q, q̇) + G(q) of robots, by the course's Lagrange–Euler "
         "algorithm, checked against Pinocchio and MuJoCo."))
     parser.add_argument("--version", action="version", version=f"lagdyn {__version__}")

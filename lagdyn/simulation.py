@@ -17,13 +17,15 @@ its drift measures the integrator: it shrinks like Δt, Δt and Δt⁴ for the t
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Callable
+from typing import Callable, Iterator
 
 import numpy as np
 
 from .model import Robot
 
 INTEGRATORS = ("euler", "semi_implicit", "rk4")
+MAX_STEPS = 10 ** 9                    # steps of one run (days of computing at ~10 µs a step)
+MAX_SIMULATION_BYTES = 2 * 2 ** 30     # what `simulate` may hold; longer runs stream (`integrate`)
 
 
 class SimulationError(ValueError):
@@ -83,7 +85,10 @@ def n_steps(dt: float, t_final: float) -> int:
         raise SimulationError("dt", f"expected a time step > 0 s, got {dt}")
     if not (np.isfinite(t_final) and t_final >= 0):
         raise SimulationError("t_final", f"expected a duration >= 0 s, got {t_final}")
-    return int(np.ceil(t_final / dt - 1e-9))
+    ratio = t_final / dt
+    if not ratio <= MAX_STEPS:
+        raise SimulationError("t_final", f"t_final / dt = {ratio:.3g} steps (at most {MAX_STEPS:.0e})")
+    return int(np.ceil(ratio - 1e-9))
 
 
 def torque_rows(tau, n: int, steps: int):
@@ -104,9 +109,15 @@ def torque_rows(tau, n: int, steps: int):
     return arr
 
 
-def simulate(robot: Robot, q0, qd0, tau, dt: float, t_final: float,
-             integrator: str = "euler") -> Simulation:
-    """Integrate the dynamics from (q0, q̇0) over [0, t_final] with steps of dt (see module docstring)."""
+def simulation_bytes(n: int, steps: int) -> int:
+    """Memory a Simulation of `steps` steps of an n-joint robot holds: t, q, q̇, τ, E per row."""
+    return (steps + 1) * (3 * n + 2) * 8
+
+
+def integrate(robot: Robot, q0, qd0, tau, dt: float, t_final: float,
+              integrator: str = "euler") -> Iterator[tuple[float, np.ndarray, np.ndarray, np.ndarray]]:
+    """The same motion as `simulate`, one row (t_k, q_k, q̇_k, τ_k) at a time, k = 0 … N, in
+    constant memory: for runs too long to hold. Arguments are checked before the first row."""
     n = robot.dof
     q, qd = np.asarray(q0, float), np.asarray(qd0, float)
     for name, v in (("q0", q), ("qd0", qd)):
@@ -129,20 +140,39 @@ def simulate(robot: Robot, q0, qd0, tau, dt: float, t_final: float,
     def held(tau_k):                      # τ constant over the step
         return lambda t, q, qd: robot.forward_dynamics(q, qd, tau_k)
 
+    def rows_of_motion():
+        q_k, qd_k = q, qd
+        for k in range(N + 1):
+            t = k * dt
+            yield t, q_k, qd_k, (torque(t, q_k, qd_k) if rows is None else rows[k])
+            if k == N:
+                return
+            f = closed_loop if rows is None else held(rows[k])
+            q_k, qd_k = step(f, t, q_k, qd_k, dt, integrator)
+            if not (np.all(np.isfinite(q_k)) and np.all(np.isfinite(qd_k))):
+                raise SimulationError("dt", f"the state of {robot.name} stopped being finite at "
+                                      f"t = {(k + 1) * dt:.6g} s ({integrator}, dt = {dt:g} s); "
+                                      "try a smaller dt or another integrator")
+    return rows_of_motion()
+
+
+def simulate(robot: Robot, q0, qd0, tau, dt: float, t_final: float,
+             integrator: str = "euler") -> Simulation:
+    """Integrate the dynamics from (q0, q̇0) over [0, t_final] with steps of dt (see module
+    docstring). Runs that would hold more than MAX_SIMULATION_BYTES are refused: `integrate`
+    gives them row by row."""
+    N = n_steps(dt, t_final)
+    size = simulation_bytes(robot.dof, N)
+    if size > MAX_SIMULATION_BYTES:
+        raise SimulationError("t_final", f"{N} steps of {dt:g} s would hold {size / 2 ** 30:.3g} GiB "
+                              f"(at most {MAX_SIMULATION_BYTES / 2 ** 30:g}); use a larger dt, a "
+                              "shorter t_final, or lagdyn.simulation.integrate to stream the rows")
+    rows = integrate(robot, q0, qd0, tau, dt, t_final, integrator)
+    n = robot.dof
     t = np.arange(N + 1) * dt
-    Q, QD = np.empty((N + 1, n)), np.empty((N + 1, n))
-    TAU = np.empty((N + 1, n)) if rows is None else rows
-    Q[0], QD[0] = q, qd
-    for k in range(N):
-        if rows is None:
-            TAU[k] = torque(t[k], Q[k], QD[k])
-        f = closed_loop if rows is None else held(rows[k])
-        Q[k + 1], QD[k + 1] = step(f, t[k], Q[k], QD[k], dt, integrator)
-        if not (np.all(np.isfinite(Q[k + 1])) and np.all(np.isfinite(QD[k + 1]))):
-            raise SimulationError("dt", f"the state of {robot.name} stopped being finite at t = {t[k + 1]:.6g} s "
-                                  f"({integrator}, dt = {dt:g} s); try a smaller dt or another integrator")
-    if rows is None:
-        TAU[N] = torque(t[N], Q[N], QD[N])
+    Q, QD, TAU = np.empty((N + 1, n)), np.empty((N + 1, n)), np.empty((N + 1, n))
+    for k, (_, q, qd, tau_k) in enumerate(rows):
+        Q[k], QD[k], TAU[k] = q, qd, tau_k
     K, U = energy(robot, Q, QD)
-    return Simulation(t=t, q=Q, qd=QD, tau=np.array(TAU), energy=K + U, integrator=integrator,
+    return Simulation(t=t, q=Q, qd=QD, tau=TAU, energy=K + U, integrator=integrator,
                       dt=float(dt))

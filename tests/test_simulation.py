@@ -315,11 +315,16 @@ def test_command_writes_csv_and_plots(tmp_path):
 
 
 @pytest.mark.parametrize("args,message", [
-    (["--q0", "1", "2", "3"], "pelican.yaml: --q0: expected 2 finite values (one per joint), got 3"),
-    (["--tau", "1"], "pelican.yaml: --tau: expected 2 finite values (one per joint), got 1"),
-    (["--dt", "-1"], "pelican: --dt: expected a time > 0 s, got -1.0"),
+    (["--q0", "1", "2", "3"], "lagdyn: --q0: expected 2 finite values (one per joint), got 3"),
+    (["--tau", "1"], "lagdyn: --tau: expected 2 finite values (one per joint), got 1"),
+    (["--dt", "-1"], "lagdyn: --dt: expected a time > 0 s, got -1.0"),
+    (["--dt", "nan"], "lagdyn: --dt: expected a time > 0 s, got nan"),
+    (["--t-final", "inf"], "lagdyn: --t-final: expected a time > 0 s, got inf"),
+    (["--t-final", "1e9"], "lagdyn: --t-final: 1e+12 steps of --dt 0.001 s: at most 1e+09"),
+    (["--t-final", "1e6"], "lagdyn: --t-final: 1000000000 steps of 0.001 s would write a CSV of about"),
+    (["--q0", "nan", "0"], "lagdyn: --q0: expected 2 finite values"),
     (["--tau", "missing.csv"], "missing.csv: cannot read the torque file (No such file or directory)"),
-    (["--dt", "2", "--t-final", "3000", "--q0", "2", "2"], "pelican: --dt: the state of pelican stopped being finite"),
+    (["--dt", "2", "--t-final", "3000", "--q0", "2", "2"], "lagdyn: --dt: the state of pelican stopped being finite"),
 ])
 def test_command_bad_input_is_one_line_and_writes_nothing(tmp_path, args, message):
     robot = str(lagdyn.bundled()["pelican"]) if args[0] in ("--q0", "--tau") else "pelican"

@@ -5,6 +5,7 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
+from lagdyn.commands import whole_number
 from lagdyn.errors import RobotFileError
 
 
@@ -13,7 +14,7 @@ def add_arguments(p):
     p.add_argument("--robot", help="robot file, URDF or bundled name (default: the assignment's 'robot')")
     p.add_argument("--assignment", help="assignment file (YAML)")
     p.add_argument("--out", required=True, help="output folder: gradebook.csv and <submission>/results.json")
-    p.add_argument("--jobs", type=int, default=os.cpu_count() or 1,
+    p.add_argument("--jobs", type=whole_number(1, 1024), default=os.cpu_count() or 1,
                    help="submissions graded at once (default: one per core)")
     p.add_argument("--isolation", choices=("auto", "root", "userns", "plain"), default="auto")
     p.add_argument("--quiet", action="store_true", help="no progress bar or summary")

@@ -4,22 +4,38 @@ Files, in --out (each written to a temporary file and renamed, so none is ever h
     <robot>_<integrator>.csv          t, q_<joint>..., qd_<joint>..., tau_<joint>..., energy
     <robot>_<integrator>_joints.png   q(t) and q̇(t)
     <robot>_<integrator>_energy.png   total energy E(t) = ½ q̇ᵀ M q̇ − Σ m_i g·⁰r_ci
+
+The rows are streamed to the CSV as they are computed, so memory stays constant however long the
+run; the plots draw at most PLOT_POINTS rows of it. Before running, the number of steps and the
+size of the CSV are estimated, and a run whose CSV would not fit on the disk (or exceed
+MAX_CSV_BYTES) is refused. Long runs show a progress bar on stderr.
 """
 from __future__ import annotations
 
 import csv
 import io
+import math
+import os
 import re
+import shutil
+import tempfile
 from pathlib import Path
 
 import numpy as np
 from rich.console import Console
+from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 from rich.table import Table
 
 import lagdyn
-from lagdyn.errors import RobotFileError
+from lagdyn.errors import RobotFileError, UsageError, shown
 from lagdyn.files import write_atomic
-from lagdyn.simulation import INTEGRATORS, SimulationError, n_steps, simulate
+from lagdyn.simulation import INTEGRATORS, MAX_STEPS, SimulationError, energy, integrate, n_steps
+
+CHUNK = 4096                 # rows computed, given their energy and written at a time
+PLOT_POINTS = 20_000         # rows drawn in the plots, at most (evenly spaced, the last included)
+PROGRESS_STEPS = 20_000      # runs of more steps show a progress bar
+CSV_BYTES_PER_VALUE = 24     # "-0.12345678901234567," and the like
+MAX_CSV_BYTES = 16 * 2 ** 30
 
 
 def add_arguments(p):
@@ -39,39 +55,136 @@ def add_arguments(p):
 
 
 def run(args) -> int:
+    for name, v in (("--dt", args.dt), ("--t-final", args.t_final)):
+        if not (math.isfinite(v) and v > 0):
+            raise UsageError(name, f"expected a time > 0 s, got {v}")
+    steps = args.t_final / args.dt
+    if not steps <= MAX_STEPS:
+        raise UsageError("--t-final", f"{steps:.3g} steps of --dt {args.dt:g} s: at most "
+                         f"{MAX_STEPS:.0e}; use a larger --dt or a shorter --t-final")
     robot = lagdyn.load(args.robot)
     n = robot.dof
-    q0 = _vector(args.robot, "--q0", args.q0, n, np.clip(np.zeros(n), *robot.limits.T))
-    qd0 = _vector(args.robot, "--qd0", args.qd0, n, np.zeros(n))
-    for name, v, ok, want in (("--dt", args.dt, args.dt > 0, "> 0"),
-                              ("--t-final", args.t_final, args.t_final > 0, "> 0")):
-        if not (np.isfinite(v) and ok):
-            raise RobotFileError(args.robot, name, f"expected a time {want} s, got {v}")
-    tau = _torque(args, robot, n_steps(args.dt, args.t_final))
-    try:
-        sim = simulate(robot, q0, qd0, tau, args.dt, args.t_final, integrator=args.integrator)
-    except SimulationError as e:
-        raise RobotFileError(args.robot, "--" + e.where.replace("_", "-"), e.message) from None
+    q0 = _vector("--q0", args.q0, n, np.clip(np.zeros(n), *robot.limits.T))
+    qd0 = _vector("--qd0", args.qd0, n, np.zeros(n))
+    steps = n_steps(args.dt, args.t_final)
     out = Path(args.out)
+    csv_bytes = (steps + 1) * (3 * n + 2) * CSV_BYTES_PER_VALUE
+    free = shutil.disk_usage(_existing(out)).free
+    if csv_bytes > min(MAX_CSV_BYTES, free):
+        raise UsageError("--t-final", f"{steps} steps of {args.dt:g} s would write a CSV of about "
+                         f"{csv_bytes / 2 ** 30:.3g} GiB ({'at most' if free > MAX_CSV_BYTES else 'free on disk:'} "
+                         f"{min(MAX_CSV_BYTES, free) / 2 ** 30:.3g} GiB); use a larger --dt or a "
+                         "shorter --t-final")
+    tau = _torque(args, robot, steps)
+    try:
+        rows = integrate(robot, q0, qd0, tau, args.dt, args.t_final, integrator=args.integrator)
+    except SimulationError as e:
+        raise UsageError("--" + e.where.replace("_", "-"), e.message) from None
     try:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as e:
-        raise RobotFileError(str(out), "--out", f"cannot create the directory ({e.strerror})") from None
+        raise UsageError("--out", f"cannot create the directory {out} ({e.strerror})") from None
     stem = re.sub(r"[^A-Za-z0-9_.-]+", "_", robot.name) + "_" + args.integrator
     files = [out / f"{stem}.csv", out / f"{stem}_joints.png", out / f"{stem}_energy.png"]
-    write_atomic(files[0], trajectory_csv(robot, sim))
-    write_atomic(files[1], _png(joints_figure(robot, sim)))
-    write_atomic(files[2], _png(energy_figure(robot, sim)))
-    _summary(robot, sim, files)
+    try:
+        run_ = stream(robot, rows, steps, files[0], args.integrator, args.dt)
+    except SimulationError as e:
+        raise UsageError("--" + e.where.replace("_", "-"), e.message) from None
+    write_atomic(files[1], _png(joints_figure(robot, run_)))
+    write_atomic(files[2], _png(energy_figure(robot, run_)))
+    _summary(robot, run_, files)
     return 0
 
 
-def _vector(file, name, values, n, default):
+class Run:
+    """What the plots and the summary need of a streamed run: every `stride`-th row (and the
+    last), the first and last rows, and the largest energy drift over every row."""
+
+    def __init__(self, integrator, dt, steps):
+        self.integrator, self.dt, self.steps = integrator, float(dt), steps
+        self.t, self.q, self.qd, self.energy = [], [], [], []
+        self.drift = 0.0
+
+    def arrays(self):
+        self.t, self.energy = np.asarray(self.t), np.asarray(self.energy)
+        self.q, self.qd = np.asarray(self.q), np.asarray(self.qd)
+        return self
+
+
+def stream(robot, rows, steps, path: Path, integrator, dt) -> Run:
+    """Write the rows to `path` as CSV, whole or not at all, CHUNK rows at a time; return the
+    decimated run for the plots."""
+    names = robot.joint_names
+    header = (["t"] + [f"q_{j}" for j in names] + [f"qd_{j}" for j in names]
+              + [f"tau_{j}" for j in names] + ["energy"])
+    stride = max(1, math.ceil((steps + 1) / PLOT_POINTS))
+    run = Run(integrator, dt, steps)
+    progress = Progress(TextColumn(f"simulating {robot.name}"), BarColumn(),
+                        TextColumn("{task.completed:,}/{task.total:,} steps"),
+                        TimeElapsedColumn(), TimeRemainingColumn(),
+                        console=Console(stderr=True), transient=True,
+                        disable=steps < PROGRESS_STEPS)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w", newline="") as f, progress:
+            task = progress.add_task("simulate", total=steps + 1)
+            w = csv.writer(f, lineterminator="\n")
+            w.writerow(header)
+            chunk, k = [], 0
+            for row in rows:
+                chunk.append(row)
+                if len(chunk) == CHUNK:
+                    k = _write_chunk(robot, chunk, k, w, run, stride, steps)
+                    progress.advance(task, len(chunk))
+                    chunk = []
+            if chunk:
+                _write_chunk(robot, chunk, k, w, run, stride, steps)
+            f.flush()
+            os.fsync(f.fileno())
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return run.arrays()
+
+
+def _write_chunk(robot, chunk, k, w, run, stride, steps) -> int:
+    t = np.array([r[0] for r in chunk])
+    Q, QD = np.array([r[1] for r in chunk]), np.array([r[2] for r in chunk])
+    TAU = np.array([r[3] for r in chunk])
+    K, U = energy(robot, Q, QD)
+    E = K + U
+    if k == 0:
+        run.q0, run.e0 = Q[0], E[0]
+    run.drift = max(run.drift, float(np.abs(E - run.e0).max()))
+    w.writerows([[repr(float(x)) for x in row] for row in np.column_stack([t, Q, QD, TAU, E])])
+    for i in range(len(chunk)):
+        if (k + i) % stride == 0 or k + i == steps:
+            run.t.append(t[i])
+            run.q.append(Q[i])
+            run.qd.append(QD[i])
+            run.energy.append(E[i])
+    run.q_end, run.qd_end, run.e_end = Q[-1], QD[-1], E[-1]
+    return k + len(chunk)
+
+
+def _existing(path: Path) -> Path:
+    """The nearest folder of `path` that exists (where its files would go)."""
+    path = path.resolve()
+    while not path.exists() and path != path.parent:
+        path = path.parent
+    return path if path.is_dir() else path.parent
+
+
+def _vector(name, values, n, default):
     if values is None:
         return default
     v = np.asarray(values, float)
     if v.shape != (n,) or not np.all(np.isfinite(v)):
-        raise RobotFileError(file, name, f"expected {n} finite values (one per joint), got {v.size}")
+        raise UsageError(name, f"expected {n} finite values (one per joint), got {v.size}")
     return v
 
 
@@ -82,8 +195,9 @@ def _torque(args, robot, steps):
     if len(args.tau) == 1 and not _is_number(args.tau[0]):
         return read_torque_csv(args.tau[0], robot, steps)
     if not all(_is_number(x) for x in args.tau):
-        raise RobotFileError(args.robot, "--tau", f"expected {n} numbers or one CSV file, got {' '.join(args.tau)}")
-    return _vector(args.robot, "--tau", [float(x) for x in args.tau], n, None)
+        raise UsageError("--tau", f"expected {n} numbers or one CSV file, got "
+                         f"{shown(' '.join(args.tau))}")
+    return _vector("--tau", [float(x) for x in args.tau], n, None)
 
 
 def _is_number(s: str) -> bool:
@@ -127,18 +241,6 @@ def read_torque_csv(path, robot, steps) -> np.ndarray:
     return data
 
 
-def trajectory_csv(robot, sim) -> str:
-    names = robot.joint_names
-    header = (["t"] + [f"q_{j}" for j in names] + [f"qd_{j}" for j in names]
-              + [f"tau_{j}" for j in names] + ["energy"])
-    table = np.column_stack([sim.t, sim.q, sim.qd, sim.tau, sim.energy])
-    buf = io.StringIO()
-    w = csv.writer(buf, lineterminator="\n")
-    w.writerow(header)
-    w.writerows([[repr(float(x)) for x in row] for row in table])
-    return buf.getvalue()
-
-
 def joints_figure(robot, sim):
     from matplotlib.figure import Figure
     fig = Figure(figsize=(8, 6), layout="constrained")
@@ -165,7 +267,8 @@ def energy_figure(robot, sim):
     fig = Figure(figsize=(8, 4), layout="constrained")
     ax = fig.subplots()
     ax.plot(sim.t, sim.energy)
-    drift = np.abs(sim.energy - sim.energy[0]).max()
+    drift = getattr(sim, "drift", None)
+    drift = np.abs(sim.energy - sim.energy[0]).max() if drift is None else drift
     ax.set_title(f"{robot.name}: total energy ({sim.integrator}, Δt = {sim.dt:g} s; "
                  f"max |E − E(0)| = {drift:.3g} J)")
     ax.set_xlabel("t (s)")
@@ -182,7 +285,7 @@ def _png(fig) -> bytes:
 
 
 def _summary(robot, sim, files):
-    t = Table(title=f"{robot.name}: {sim.integrator}, {len(sim.t) - 1} steps of {sim.dt:g} s")
+    t = Table(title=f"{robot.name}: {sim.integrator}, {sim.steps} steps of {sim.dt:g} s")
     t.add_column("joint")
     t.add_column("q(0)")
     t.add_column("q(t_f)")
@@ -192,6 +295,6 @@ def _summary(robot, sim, files):
     console = Console()
     console.print(t)
     console.print(f"energy: E(0) = {sim.energy[0]:.6g} J, E(t_f) = {sim.energy[-1]:.6g} J, "
-                  f"max |E − E(0)| = {np.abs(sim.energy - sim.energy[0]).max():.3g} J")
+                  f"max |E − E(0)| = {sim.drift:.3g} J")
     for f in files:
         console.print(f"wrote {f}")

@@ -6,7 +6,7 @@ from pathlib import Path
 from rich.console import Console
 
 import lagdyn
-from lagdyn.errors import RobotFileError
+from lagdyn.errors import UsageError, shown
 from lagdyn.files import write_atomic
 
 
@@ -33,7 +33,7 @@ def run(args) -> int:
     out, err = Console(highlight=False), Console(stderr=True, highlight=False)
     for flag, path in (("--latex", args.latex), ("--python", args.python)):
         if path and not Path(path).resolve().parent.is_dir():
-            raise RobotFileError(path, flag, "the folder to write into does not exist")
+            raise UsageError(flag, f"the folder to write {shown(path)} into does not exist")
     with err.status(f"deriving the closed-form model of {robot.name} ({robot.dof} DoF)..."):
         model = symbolic(robot, keep=keep, simplify=not args.no_simplify)
         text = model.text(steps=args.steps, course_notation=args.course_notation,
@@ -56,4 +56,4 @@ def write_output(path: str, flag: str, text: str) -> None:
     try:
         write_atomic(path, text)
     except OSError as e:
-        raise RobotFileError(path, flag, f"cannot write the file ({e.strerror})") from None
+        raise UsageError(flag, f"cannot write {shown(path)} ({e.strerror})") from None
