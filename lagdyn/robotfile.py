@@ -160,7 +160,8 @@ def read_yaml(path, max_bytes: int = MAX_FILE_BYTES):
     except yaml.YAMLError as e:
         mark = getattr(e, "problem_mark", None)
         where = f"line {mark.line + 1}" if mark else ""
-        problem = getattr(e, "problem", None) or str(e)
+        problem = "; ".join(x for x in (getattr(e, "context", None), getattr(e, "problem", None))
+                            if x) or str(e)
         raise RobotFileError(file, where, f"not valid YAML ({shown(problem)})") from None
     except (ValueError, OverflowError, RecursionError, MemoryError) as e:   # inside PyYAML
         raise RobotFileError(file, "", f"cannot read the YAML ({shown(type(e).__name__)}: "

@@ -508,3 +508,100 @@ def test_cli_show_bad_file_is_one_line_and_exit_2(tmp_path, doc, words):
     for w in words:
         assert w in lines[0]
     assert p.stdout == ""
+
+
+@pytest.mark.parametrize("argv, words", [
+    (["show", "--seed", "-1"], ["--seed", "at least 0"]),
+    (["show", "--seed", "1" * 40], ["--seed", "whole number"]),
+    (["show", "--q", "nan", "0"], ["--q", "finite"]),
+    (["show", "course_rp", "--q", "1", "2", "3"], ["--q: expected 2 values"]),
+])
+def test_cli_bad_options_are_one_line_and_exit_2(argv, words):
+    p = subprocess.run([sys.executable, "-m", "lagdyn", *argv], capture_output=True, text=True,
+                       timeout=120)
+    assert p.returncode == 2, p.stderr
+    lines = p.stderr.strip().splitlines()
+    assert len(lines) == 1 and "Traceback" not in p.stderr, p.stderr
+    for w in words:
+        assert w in lines[0], p.stderr
+
+
+# -- hostile files: refused in one line, never a traceback or a hang (robots/README.md, Limits) ---
+
+def _bomb(levels=9, width=10):
+    return "[" + ", ".join(f"&b{i} [" + ", ".join([f"*b{i - 1}" if i else "lol"] * width) + "]"
+                           for i in range(levels)) + "]"
+
+
+PENDULUM = (ROBOTS_DIR / "pendulum.yaml").read_text(encoding="utf-8")
+
+
+@pytest.mark.parametrize("text, where, words", [
+    (PENDULUM.replace("M: 1.2", "M: " + "9" * 400), "line 8", ["integer of 400 digits"]),
+    (PENDULUM.replace("M: 1.2", "M: " + "9" * 5000), "line 8", ["integer of 5000 digits"]),
+    (PENDULUM.replace("M: 1.2", "M: 0x" + "f" * 5000), "line 8", ["digits"]),
+    (PENDULUM.replace("M: 1.2", "M: '" + "9" * 400 + "'"), "parameters.M", ["overflows"]),
+    (PENDULUM.replace("M: 1.2", "M: 1" + "0" * 29), "joint 'theta'.link.mass", ["exceeds 1e+12"]),
+    (PENDULUM + "notes: " + "[" * 5000 + "]" * 5000 + "\n", "line 17", ["nesting depth"]),
+    (PENDULUM.replace("name: pendulum", "name: " + _bomb()), "line 4", ["aliases are expanded"]),
+    (PENDULUM.replace("mass: M", "mass: " + _bomb()), "line 16", ["aliases are expanded"]),
+    (PENDULUM.replace("mass: M", "mass: " + _bomb(5, 4)), "joint 'theta'.link.mass",
+     ["expected a number, got list"]),
+    (PENDULUM.replace("mass: M", "mass: &r [*r]"), "line 16", ["recursive alias"]),
+    (PENDULUM.replace("mass: M", "mass: 1.0e+200"), "joint 'theta'.link.mass", ["1e+200", "Limits"]),
+    (PENDULUM.replace("mass: M", "mass: 1.0e+308"), "joint 'theta'.link.mass", ["exceeds"]),
+    (PENDULUM.replace("[L, 0, 0]", "[1.0e+308, 0, 0]"), "joint 'theta'.link.com[0]", ["exceeds"]),
+    (PENDULUM.replace("[0, -9.81, 0]", "[0, -1.0e+308, 0]"), "gravity[1]", ["exceeds"]),
+    (PENDULUM.replace("M: 1.2", "M: 1.0e+300").replace("mass: M", "mass: M/1e290"), "", []),
+    (PENDULUM.replace("type: revolute", "type: prismatic\n    limits: [-1.0e+308, 1.0e+308]"),
+     "joint 'theta'.limits[0]", ["exceeds"]),
+    (PENDULUM.replace("mass: M", "mass: true"), "joint 'theta'.link.mass", ["got True"]),
+    (PENDULUM.replace("mass: M", "mass: null"), "joint 'theta'.link.mass", ["got None"]),
+    (PENDULUM.replace("mass: M", "mass: '1+2j'"), "joint 'theta'.link.mass", ["1+2j"]),
+    (PENDULUM.replace("d: 0", "d: [0]"), "joint 'theta'.d", ["got list"]),
+    (PENDULUM.replace("mass: M", "mass: 2001-12-14"), "joint 'theta'.link.mass", ["got date"]),
+    (PENDULUM.replace("name: pendulum", "name: " + "x" * 100_000 + "\n" + "y" * 1000 + ": 1"),
+     "y" * 77 + "...", ["unknown field"]),
+    ("name: x\njoints: &j [{type: revolute, link: {mass: 1}}, *j]\n", "line 2", ["recursive"]),
+])
+def test_hostile_values_are_refused_in_one_bounded_line(tmp_path, text, where, words):
+    if not where:                       # a parameter may be large; the fields made of it are bounded
+        r = load_robot_file(write(tmp_path, text))
+        assert r.links[0].mass == pytest.approx(1e10)
+        return
+    e = error(tmp_path, text)
+    check(e, where, *words)
+    assert len(str(e)) < 300 + len(str(tmp_path))
+
+
+def test_file_too_large(tmp_path):
+    path = tmp_path / "big.yaml"
+    path.write_text(PENDULUM + "# " + "x" * (5 * 2 ** 20) + "\n", encoding="utf-8")
+    e = error(tmp_path, path.read_text())
+    assert "larger than 4 MiB" in e.message
+
+
+def test_ten_thousand_joints_are_refused_beyond_the_bound(tmp_path):
+    row = "  - {type: revolute, link: {mass: 1}}\n"
+    e = error(tmp_path, "name: x\njoints:\n" + row * 10_001)
+    check(e, "joints", "at most 10000")
+
+
+# -- the one reader: the description both models are built from ---------------------------------
+
+def test_description_keeps_exact_expressions(tmp_path):
+    from lagdyn.robotfile import description_of
+    robot = load_robot_file(write(tmp_path, good()))
+    desc = description_of(robot)
+    assert desc is not None and desc.degrees and desc.convention == "dh"
+    row = desc.joints[0]
+    assert ast_text(row.a.tree) == "L1" and row.a.value == 0.4
+    assert ast_text(row.link.com[0].tree) == "-L1 / 2" and row.link.com[0].value == -0.2
+    assert row.alpha.value == -90                 # as written; the unit is applied when built
+    assert row.link.inertia[0][1].value == 0 and desc.joints[1].link.inertia[2][2].value == 1e-4
+    assert robot_from_dict(good()).parameters == {k: v.value for k, v in desc.parameters.items()}
+
+
+def ast_text(tree):
+    import ast
+    return ast.unparse(tree)

@@ -350,3 +350,28 @@ def test_lagdyn_symbolic_is_callable_more_than_once():
     a = lagdyn.symbolic("course_rp")
     b = lagdyn.symbolic("course_rp", keep=["m1"])
     assert is_zero(a.M - a.M.T) and list(b.params) == ["m1"]
+
+
+def test_exact_model_comes_from_the_one_reading_of_the_file(tmp_path):
+    """The exact model is built from the description the loader made (lagdyn.robotfile): the file
+    is not read again, so it may be gone, and every number is the file's own (exact rationals,
+    π for degrees), not a float of the loaded robot."""
+    path = tmp_path / "features.yaml"
+    path.write_text(FEATURES, encoding="utf-8")
+    robot = lagdyn.load(path)
+    path.unlink()
+    m = symbolic(robot, keep=(), simplify=False)
+    assert m.exact and not m.warnings
+    assert not any(a.is_Float for e in m.M for a in sp.sympify(e).atoms(sp.Number))
+    q, qd, qdd = states(robot, 5, seed=4)
+    close(m.compile().inverse_dynamics(q, qd, qdd), robot.inverse_dynamics(q, qd, qdd))
+
+
+def test_expression_language_is_defined_once():
+    """The exact arithmetic names the same functions and constants as the float one."""
+    from lagdyn import expr
+    from lagdyn.closed_form.exact import EXACT
+    assert set(EXACT.functions) == set(expr.FLOAT.functions) == set(expr.FUNCTIONS)
+    tree = expr.parse("sqrt(L**2 + 1) * cos(radians(60)) - degrees(pi)/180")
+    assert expr.fold(tree, {"L": sp.Integer(2)}, EXACT) == sp.sqrt(5) / 2 - 1
+    assert expr.fold(tree, {"L": 2.0}) == pytest.approx(5 ** 0.5 / 2 - 1, rel=1e-15)

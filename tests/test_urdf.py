@@ -370,3 +370,102 @@ def test_load_by_path_and_suffix(tmp_path):
                  joint("j", "revolute", "base", "a"), name="arm.URDF")
     assert lagdyn.load(path).joint_names == ["j"]
     assert load_urdf(path, gravity=(0, 0, -1.62)).g.tolist() == [0, 0, -1.62]
+
+
+# -- hostile and repeated parts: refused in one line (robots/README.md, Limits) ------------------
+
+ARM = [link("base"), link("a", 1.0, "0.1 0 0", diag=(0.01, 0.01, 0.01)),
+       link("b", 1.0, "0.1 0 0", diag=(0.01, 0.01, 0.01)),
+       joint("j1", "revolute", "base", "a", limit='<limit lower="-1" upper="1"/>'),
+       joint("j2", "revolute", "a", "b", xyz="0.2 0 0")]
+
+
+@pytest.mark.parametrize("old, new, where, words", [
+    ('<link name="a"><inertial>', '<link name="a"><inertial><mass value="9"/></inertial><inertial>',
+     "link 'a'", ["<inertial> given 2 times"]),
+    ('<mass value="1.0"/>', '<mass value="1.0"/><mass value="2.0"/>', "link 'a' <inertial>",
+     ["<mass> given 2 times"]),
+    ('<origin xyz="0.1 0 0" rpy="0 0 0"/><mass', '<origin xyz="0 0 0"/><origin xyz="0.1 0 0"/><mass',
+     "link 'a' <inertial>", ["<origin> given 2 times"]),
+    ('<parent link="a"/>', '<parent link="a"/><parent link="base"/>', "joint 'j2'",
+     ["<parent> given 2 times"]),
+    ('<child link="b"/>', '<child link="b"/><child link="b"/>', "joint 'j2'", ["<child> given 2"]),
+    ('<limit lower="-1" upper="1"/>', '<limit lower="-1" upper="1"/><limit lower="-2" upper="2"/>',
+     "joint 'j1'", ["<limit> given 2 times"]),
+    ('<axis xyz="0 0 1"/><limit', '<axis xyz="0 0 1"/><axis xyz="1 0 0"/><limit', "joint 'j1'",
+     ["<axis> given 2 times"]),
+    ('xyz="0.2 0 0" rpy="0 0 0"/>', 'xyz="0.2 0 0" rpy="0 0 0"/><origin xyz="0 0 0"/>', "joint 'j2'",
+     ["<origin> given 2 times"]),
+    ('<mass value="1.0"/>', '<mass value="1e308"/>', "link 'a' <inertial><mass value>",
+     ["exceeds 1e+12"]),
+    ('<mass value="1.0"/>', '<mass value="1e200"/>', "link 'a' <inertial><mass value>", ["exceeds"]),
+    ('<mass value="1.0"/>', '<mass value="1_0"/>', "link 'a' <inertial><mass value>",
+     ["expected a number", "1_0"]),
+    ('<mass value="1.0"/>', '<mass value="true"/>', "link 'a' <inertial><mass value>",
+     ["expected a number"]),
+    ('<mass value="1.0"/>', '<mass value="1+2j"/>', "link 'a' <inertial><mass value>",
+     ["expected a number"]),
+    ('<mass value="1.0"/>', '<mass value="Infinity"/>', "link 'a' <inertial><mass value>",
+     ["finite"]),
+    ('ixx="0.01"', 'ixx="1e308"', "link 'a' <inertial><inertia ixx>", ["exceeds"]),
+    ('<origin xyz="0.2 0 0"', '<origin xyz="1e300 0 0"', "joint 'j2'<origin xyz>", ["exceeds"]),
+    ('<mass value="1.0"/>', '<mass value="' + "9" * 5000 + '"/>', "link 'a' <inertial><mass value>",
+     ["finite", "..."]),
+    ('<robot name="test">', '<!DOCTYPE robot [<!ENTITY a "aaaaaaaaaa"><!ENTITY b "&a;&a;&a;&a;&a;'
+     '&a;&a;&a;&a;&a;"><!ENTITY c "&b;&b;&b;&b;&b;&b;&b;&b;&b;&b;">]><robot name="&c;">',
+     "line 2", ["document type declaration"]),
+    ('<robot name="test">', '<!DOCTYPE robot [<!ENTITY x SYSTEM "file:///etc/passwd">]>'
+     '<robot name="&x;">', "line 2", ["document type declaration"]),
+    ('</robot>', '<x>' * 100_000 + '</x>' * 100_000 + '<link name="c"/><link name="d"/>'
+     '<joint name="cd" type="fixed"><parent link="c"/><child link="d"/></joint>'
+     '<joint name="dc" type="fixed"><parent link="d"/><child link="c"/></joint></robot>',
+     "<robot>", ["2 links are not connected to the root link 'base'", "cycle"]),
+])
+def test_hostile_and_repeated_parts_are_refused_in_one_line(tmp_path, old, new, where, words):
+    path = write(tmp_path, *ARM)
+    text = path.read_text(encoding="utf-8")
+    assert old in text
+    path.write_text(text.replace(old, new, 1), encoding="utf-8")
+    e = error(path)
+    assert e.where == where, str(e)
+    for w in words:
+        assert w in e.message, str(e)
+    assert len(str(e)) < 300 + len(str(path))
+
+
+def test_prismatic_limits_beyond_the_bound_are_refused_revolute_ones_are_unlimited(tmp_path):
+    wide = '<limit lower="-1e308" upper="1e308"/>'
+    e = error(write(tmp_path, link("base"), link("a", 1.0, diag=(0.1, 0.1, 0.1)),
+                    joint("s", "prismatic", "base", "a", limit=wide)))
+    assert e.where == "joint 's' <limit>" and "exceeds" in e.message
+    r = load_urdf(write(tmp_path, link("base"), link("a", 1.0, "0.1 0 0", diag=(0.1, 0.1, 0.1)),
+                        joint("spin", "revolute", "base", "a",
+                              limit='<limit lower="-1e16" upper="1e16"/>')))
+    assert r.limits.tolist() == [[-math.pi, math.pi]] and "unlimited" in r.warnings[0]
+
+
+def test_file_too_large(tmp_path):
+    path = write(tmp_path, *ARM)
+    path.write_text(path.read_text(encoding="utf-8") + "<!--" + "x" * (17 * 2 ** 20) + "-->")
+    assert "larger than 16 MiB" in error(path).message
+
+
+def test_long_chain_loads_in_order_without_recursion(tmp_path):
+    """1500 joints (the recursive tree walk stopped near 900), numbered base to tip, with a fixed
+    joint and a branch on the way: depth first, a link's child joints in file order."""
+    n = 1500
+    parts = [link("l0")] + [link(f"l{i}", 0.1, "0.05 0 0", diag=(1e-4, 1e-4, 1e-4))
+                            for i in range(1, n + 1)]
+    parts += [joint(f"j{i}", "fixed" if i == 700 else "revolute", f"l{i - 1}", f"l{i}",
+                    xyz="0.1 0 0") for i in range(1, n + 1)]
+    parts += [link("side", 0.2, diag=(1e-3, 1e-3, 1e-3)),
+              joint("branch", "revolute", "l10", "side")]
+    r = load_urdf(write(tmp_path, *parts))
+    assert r.dof == n
+    names = r.joint_names
+    assert names[:10] == [f"j{i}" for i in range(1, 11)]
+    assert names[10] == "j11" and "branch" in names and "j700" not in names
+    assert r.joints[names.index("branch")].parent == names.index("j10")
+    assert names.index("branch") > names.index(f"j{n}")      # after the whole subtree of j11
+    parents = r.parents
+    assert all(parents[i] < i for i in range(r.dof))
