@@ -13,7 +13,7 @@ import pytest
 import lagdyn
 from lagdyn.catalog import standard_arms
 from lagdyn.model import Joint, Link, Robot
-from lagdyn.simulation import SimulationError, energy, simulate
+from lagdyn.simulation import SimulationError, energy, integrate, simulate
 
 INTEGRATORS = ("euler", "semi_implicit", "rk4")
 PENDULUM_OMEGA = np.sqrt(9.81 / 0.8)          # √(g/L) of robots/pendulum.yaml (a point mass)
@@ -332,3 +332,38 @@ def test_command_bad_input_is_one_line_and_writes_nothing(tmp_path, args, messag
     assert r.returncode == 2
     assert message in r.stderr and len(r.stderr.strip().splitlines()) == 1, r.stderr
     assert not (tmp_path / "out").exists() or not any((tmp_path / "out").iterdir())
+
+
+def test_integrate_streams_the_same_rows_as_simulate():
+    robot = lagdyn.load("pelican")
+    s = simulate(robot, [0.5, 0.5], [0, 0], lambda t, q, qd: -0.5 * qd, 0.01, 0.3, "rk4")
+    rows = list(integrate(robot, [0.5, 0.5], [0, 0], lambda t, q, qd: -0.5 * qd, 0.01, 0.3, "rk4"))
+    np.testing.assert_array_equal(np.array([r[0] for r in rows]), s.t)
+    np.testing.assert_array_equal(np.array([r[1] for r in rows]), s.q)
+    np.testing.assert_array_equal(np.array([r[3] for r in rows]), s.tau)
+
+
+def test_runs_too_large_to_hold_are_refused_before_running():
+    robot = lagdyn.load("pendulum")
+    with pytest.raises(SimulationError, match=r"t_final: .* steps of 0.001 s would hold .* GiB"):
+        simulate(robot, [0.0], [0.0], 0.0, 1e-3, 1e5)
+    with pytest.raises(SimulationError, match=r"t_final: t_final / dt = 1e\+12 steps"):
+        integrate(robot, [0.0], [0.0], 0.0, 1e-3, 1e9)
+    with pytest.raises(SimulationError, match=r"t_final: t_final / dt = inf steps"):
+        simulate(robot, [0.0], [0.0], 0.0, 1e-300, 1e300)
+
+
+def test_command_streams_a_long_run(tmp_path):
+    """More rows than one chunk and than the plots draw: the CSV still holds every row, equal to
+    the in-memory simulation."""
+    from lagdyn.commands.simulate import CHUNK, PLOT_POINTS
+    dt, t_final = 1e-4, 2.5
+    assert t_final / dt > max(CHUNK, PLOT_POINTS)
+    out = tmp_path / "out"
+    r = lagdyn_cli("simulate", "pendulum", "--q0", "0.3", "--dt", str(dt), "--t-final", str(t_final),
+                   "--out", str(out), cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    data = np.loadtxt(out / "pendulum_euler.csv", delimiter=",", skiprows=1)
+    s = simulate(lagdyn.load("pendulum"), [0.3], [0.0], 0.0, dt, t_final)
+    np.testing.assert_array_equal(data, np.column_stack([s.t, s.q, s.qd, s.tau, s.energy]))
+    assert f"max |E − E(0)| = {np.abs(s.energy - s.energy[0]).max():.3g} J" in r.stdout

@@ -18,7 +18,9 @@ import math
 import os
 import re
 import shutil
+import signal
 import tempfile
+import threading
 from pathlib import Path
 
 import numpy as np
@@ -125,6 +127,9 @@ def stream(robot, rows, steps, path: Path, integrator, dt) -> Run:
                         console=Console(stderr=True), transient=True,
                         disable=steps < PROGRESS_STEPS)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    previous = None
+    if threading.current_thread() is threading.main_thread():    # `kill` cleans up as Ctrl-C does
+        previous = signal.signal(signal.SIGTERM, _terminated)
     try:
         with os.fdopen(fd, "w", newline="") as f, progress:
             task = progress.add_task("simulate", total=steps + 1)
@@ -148,7 +153,14 @@ def stream(robot, rows, steps, path: Path, integrator, dt) -> Run:
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
     return run.arrays()
+
+
+def _terminated(signum, frame):
+    raise SystemExit(128 + signum)
 
 
 def _write_chunk(robot, chunk, k, w, run, stride, steps) -> int:
