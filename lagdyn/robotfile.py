@@ -3,12 +3,12 @@
 The format is documented in robots/README.md. Every mistake raises `RobotFileError` naming the
 file, the joint and the field.
 
-This is the one reader of robot files. `describe` checks a file's content and returns its
-`Description`: the rows as written, every numeric field kept as its expression tree (a number
-is a one-node tree) next to its floating-point value, angles flagged by the file's unit. Both
-models are built from it: `build_robot` makes the numeric `Robot` (floats), and
+This is the one reader of robot files. `parse_content` checks a parsed file and returns its
+`RobotFileContent`: the rows as written, every numeric field kept as its expression tree (a
+number is a one-node tree) next to its floating-point value, angles flagged by the file's unit.
+Both models are built from it: `build_robot` makes the numeric `Robot` (floats), and
 `lagdyn.closed_form.exact` the exact SymPy model (rationals, π, symbols). A new field is read
-in `describe` and used by the two builders.
+in `parse_content` (`_Reader`) into the content, and used by the two builders.
 
 Hostile files are refused in one line, never with a traceback or a hang (robots/README.md,
 *Limits*): the file's size, the YAML nesting depth, the size of the document once aliases are
@@ -168,7 +168,7 @@ def read_yaml(path, max_bytes: int = MAX_FILE_BYTES):
                              f"{shown(str(e))})") from None
 
 
-# -- the description: what the file says, exactly ---------------------------------------------
+# -- the content: what the file says, exactly -------------------------------------------------
 
 @dataclass(frozen=True)
 class Value:
@@ -207,7 +207,7 @@ class JointRow:
 
 
 @dataclass(frozen=True)
-class Description:
+class RobotFileContent:
     """A robot file's content, checked: numbers as exact as the file wrote them."""
     file: str
     name: str
@@ -221,36 +221,36 @@ class Description:
     joints: tuple[JointRow, ...]
 
 
-_DESCRIPTIONS: dict[int, Description] = {}
+_CONTENTS: dict[int, RobotFileContent] = {}
 
 
-def description_of(robot: Robot) -> Description | None:
-    """The description a robot was built from by `load_robot_file`, if it still is that robot."""
-    return _DESCRIPTIONS.get(id(robot))
+def content_of(robot: Robot) -> RobotFileContent | None:
+    """The content a robot was built from by `load_robot_file`, if it still is that robot."""
+    return _CONTENTS.get(id(robot))
 
 
 def load_robot_file(path) -> Robot:
-    desc = describe(read_yaml(path), str(path))
-    robot = build_robot(desc)
+    content = parse_content(read_yaml(path), str(path))
+    robot = build_robot(content)
     try:                                    # remember what it was built from, while it lives
-        weakref.finalize(robot, _DESCRIPTIONS.pop, id(robot), None)
-        _DESCRIPTIONS[id(robot)] = desc
+        weakref.finalize(robot, _CONTENTS.pop, id(robot), None)
+        _CONTENTS[id(robot)] = content
     except TypeError:                       # a Robot that takes no weak references
         pass
     return robot
 
 
 def robot_from_dict(data, file: str = "<robot>") -> Robot:
-    return build_robot(describe(data, file))
+    return build_robot(parse_content(data, file))
 
 
-def describe_file(path) -> Description:
-    return describe(read_yaml(path), str(path))
+def read_content(path) -> RobotFileContent:
+    return parse_content(read_yaml(path), str(path))
 
 
-def describe(data, file: str = "<robot>") -> Description:
+def parse_content(data, file: str = "<robot>") -> RobotFileContent:
     """The checked content of a robot file (parsed YAML): RobotFileError on any mistake."""
-    return _Reader(file).description(data)
+    return _Reader(file).content(data)
 
 
 class _Reader:
@@ -317,7 +317,7 @@ class _Reader:
         return tuple(self.vector(r, n, f"{where}[{k}]") for k, r in enumerate(v))
 
     # -- the file ------------------------------------------------------------------
-    def description(self, data) -> Description:
+    def content(self, data) -> RobotFileContent:
         if data is None:
             self.fail("", "file is empty")
         self.check_fields(data, TOP_FIELDS, "", required=("name", "joints"))
@@ -362,7 +362,7 @@ class _Reader:
                 self.fail(f"joints[{i}].name", f"duplicate joint name '{shown(j.name)}'")
             names.add(j.name)
             joints.append(j)
-        return Description(file=self.file, name=name, convention=conv, degrees=angles == "deg",
+        return RobotFileContent(file=self.file, name=name, convention=conv, degrees=angles == "deg",
                            parameters=values, gravity=gravity, base_xyz=xyz, base_rpy=rpy,
                            allow_nonphysical=allow, joints=tuple(joints))
 
@@ -432,18 +432,18 @@ def floats(values) -> np.ndarray:
                     dtype=float)
 
 
-def build_robot(desc: Description) -> Robot:
-    """The numeric Robot of a description (floats, SI, radians)."""
-    unit = math.pi / 180 if desc.degrees else 1.0
-    fail = _Reader(desc.file).fail
-    g = floats(desc.gravity)
-    base = tf.pose(floats(desc.base_xyz), floats(desc.base_rpy) * unit)
+def build_robot(content: RobotFileContent) -> Robot:
+    """The numeric Robot of a robot file's content (floats, SI, radians)."""
+    unit = math.pi / 180 if content.degrees else 1.0
+    fail = _Reader(content.file).fail
+    g = floats(content.gravity)
+    base = tf.pose(floats(content.base_xyz), floats(content.base_rpy) * unit)
     joints, links, warnings = [], [], []
-    for i, row in enumerate(desc.joints):
+    for i, row in enumerate(content.joints):
         where = f"joint '{shown(row.name)}'"
         theta, alpha = row.theta.value * unit, row.alpha.value * unit
         d, a = row.d.value, row.a.value
-        pre, post = tf.dh_placement(desc.convention, theta, d, a, alpha)
+        pre, post = tf.dh_placement(content.convention, theta, d, a, alpha)
         if row.limits is None:
             lim = DEFAULT_LIMITS[row.type]
         else:
@@ -452,9 +452,9 @@ def build_robot(desc: Description) -> Robot:
                             axis=np.array([0, 0, 1.0]), post=post,
                             limits=(float(lim[0]), float(lim[1])),
                             dh={"theta": theta, "d": d, "a": a, "alpha": alpha}))
-        links.append(_link(row.link, f"{where}.link", desc.allow_nonphysical, warnings, fail))
-    return Robot(name=desc.name, joints=joints, links=links, g=g, base=base, source=desc.file,
-                 kind=desc.convention, parameters={k: v.value for k, v in desc.parameters.items()},
+        links.append(_link(row.link, f"{where}.link", content.allow_nonphysical, warnings, fail))
+    return Robot(name=content.name, joints=joints, links=links, g=g, base=base, source=content.file,
+                 kind=content.convention, parameters={k: v.value for k, v in content.parameters.items()},
                  warnings=warnings)
 
 

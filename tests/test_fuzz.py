@@ -31,7 +31,6 @@ import pytest
 import yaml
 from hypothesis import HealthCheck, given, settings, strategies as st
 
-import lagdyn
 from lagdyn.catalog import standard_arms
 
 THOROUGH = os.environ.get("LAGDYN_HYPOTHESIS", "ci") == "thorough"
@@ -63,7 +62,6 @@ def alarm(*_):
 
 signal.signal(signal.SIGALRM, alarm)
 import numpy as np
-import lagdyn
 from lagdyn.errors import RobotFileError
 if mode == "cli":
     from lagdyn.cli import COMMANDS, run

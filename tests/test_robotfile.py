@@ -587,19 +587,19 @@ def test_ten_thousand_joints_are_refused_beyond_the_bound(tmp_path):
     check(e, "joints", "at most 10000")
 
 
-# -- the one reader: the description both models are built from ---------------------------------
+# -- the one reader: the content both models are built from -------------------------------------
 
-def test_description_keeps_exact_expressions(tmp_path):
-    from lagdyn.robotfile import description_of
+def test_content_keeps_exact_expressions(tmp_path):
+    from lagdyn.robotfile import content_of
     robot = load_robot_file(write(tmp_path, good()))
-    desc = description_of(robot)
-    assert desc is not None and desc.degrees and desc.convention == "dh"
-    row = desc.joints[0]
+    content = content_of(robot)
+    assert content is not None and content.degrees and content.convention == "dh"
+    row = content.joints[0]
     assert ast_text(row.a.tree) == "L1" and row.a.value == 0.4
     assert ast_text(row.link.com[0].tree) == "-L1 / 2" and row.link.com[0].value == -0.2
     assert row.alpha.value == -90                 # as written; the unit is applied when built
-    assert row.link.inertia[0][1].value == 0 and desc.joints[1].link.inertia[2][2].value == 1e-4
-    assert robot_from_dict(good()).parameters == {k: v.value for k, v in desc.parameters.items()}
+    assert row.link.inertia[0][1].value == 0 and content.joints[1].link.inertia[2][2].value == 1e-4
+    assert robot_from_dict(good()).parameters == {k: v.value for k, v in content.parameters.items()}
 
 
 def ast_text(tree):

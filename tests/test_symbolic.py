@@ -353,7 +353,7 @@ def test_lagdyn_symbolic_is_callable_more_than_once():
 
 
 def test_exact_model_comes_from_the_one_reading_of_the_file(tmp_path):
-    """The exact model is built from the description the loader made (lagdyn.robotfile): the file
+    """The exact model is built from the content the loader read (lagdyn.robotfile): the file
     is not read again, so it may be gone, and every number is the file's own (exact rationals,
     π for degrees), not a float of the loaded robot."""
     path = tmp_path / "features.yaml"

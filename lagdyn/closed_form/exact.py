@@ -1,7 +1,7 @@
 """A robot's data as exact SymPy values: the joint placements and link pseudo-inertias of the
 robot file, with the kept parameters as symbols and every other value an exact number.
 
-Built from the `Description` that `lagdyn.robotfile` read the robot from (the one reader of
+Built from the `RobotFileContent` that `lagdyn.robotfile` read the robot from (the one reader of
 robot files, so a new field is read in one place): its decimals become exact rationals
 (0.4318 → 2159/5000), angles in degrees exact multiples of π (−90 → −π/2, so cos and sin
 evaluate exactly), expression trees SymPy expressions over the parameters, folded by the same
@@ -23,7 +23,7 @@ from .. import transforms as tf
 from ..errors import RobotFileError, UsageError
 from ..expr import Arithmetic, ExprError, fold
 from ..model import Robot, joint_path
-from ..robotfile import Description, Value, description_of, describe_file
+from ..robotfile import RobotFileContent, Value, content_of, read_content
 
 SMALL_POWER = 64            # exact powers up to this exponent; beyond, floats (see _power)
 
@@ -106,15 +106,15 @@ def exact_robot(robot: Robot, keep=None) -> ExactRobot:
     keep=None keeps every parameter of the robot file; `g` may be kept too (unless the file has a
     parameter of that name): gravity is then g times the file's gravity direction. A robot that
     does not come from a robot file has no parameters to keep, only `g`."""
-    desc, problem = description_of(robot), ""
+    content, problem = content_of(robot), ""
     source = Path(robot.source) if robot.source else None
-    if desc is None and robot.kind in ("dh", "mdh") and source is not None and source.is_file() \
+    if content is None and robot.kind in ("dh", "mdh") and source is not None and source.is_file() \
             and source.suffix.lower() in (".yaml", ".yml"):
         try:                          # a robot made by a copy: its file, through the same reader
-            desc = describe_file(source)
+            content = read_content(source)
         except RobotFileError as e:
             problem = f"it cannot be read again ({e.message})"
-    from_file = desc is not None or bool(problem)
+    from_file = content is not None or bool(problem)
     explicit = keep is not None
     if keep is None:
         keep = list(robot.parameters) if from_file else []
@@ -127,9 +127,9 @@ def exact_robot(robot: Robot, keep=None) -> ExactRobot:
                              f"(expected some of: {expected})")
     if not from_file:
         return _from_numbers(robot, keep)
-    if desc is not None:
+    if content is not None:
         try:
-            ex = _from_description(desc, robot, keep)
+            ex = _from_content(content, robot, keep)
             problem = _mismatch(ex, robot)
         except (ExprError, KeyError, ValueError, TypeError) as e:
             problem = f"it cannot be read exactly ({e})"
@@ -169,12 +169,12 @@ def joint_symbol_name(name: str, i: int, taken: set[str]) -> str:
     return k
 
 
-# -- robot files: from the reader's description ------------------------------------------------
+# -- robot files: from the reader's content ------------------------------------------------
 
-def _from_description(desc: Description, robot: Robot, keep) -> ExactRobot:
+def _from_content(content: RobotFileContent, robot: Robot, keep) -> ExactRobot:
     names: dict[str, sp.Expr] = {}
     params, values = {}, {}
-    for k, v in desc.parameters.items():          # in order: later ones may use earlier ones
+    for k, v in content.parameters.items():          # in order: later ones may use earlier ones
         if k in keep:
             params[k] = names[k] = sp.Symbol(k)
             values[params[k]] = float(v.value)
@@ -187,17 +187,17 @@ def _from_description(desc: Description, robot: Robot, keep) -> ExactRobot:
     def vals(vs):
         return [val(v) if isinstance(v, Value) else vals(v) for v in vs]
 
-    unit = sp.pi / 180 if desc.degrees else sp.Integer(1)
-    g = sp.Matrix(vals(desc.gravity))
+    unit = sp.pi / 180 if content.degrees else sp.Integer(1)
+    g = sp.Matrix(vals(content.gravity))
     if "g" in keep and "g" not in params:
         params["g"] = g_sym = sp.Symbol("g")
         values[g_sym] = float(np.linalg.norm(robot.g))
         norm = sp.sqrt(sum(x ** 2 for x in g))
         g = g / norm * g_sym if norm != 0 else g
-    base = tf.pose(vals(desc.base_xyz), [x * unit for x in vals(desc.base_rpy)], lib=Exact)
+    base = tf.pose(vals(content.base_xyz), [x * unit for x in vals(content.base_rpy)], lib=Exact)
     joints, Js, taken = [], [], set(names) | {"g"}
-    for i, row in enumerate(desc.joints):
-        pre, post = tf.dh_placement(desc.convention, val(row.theta) * unit, val(row.d), val(row.a),
+    for i, row in enumerate(content.joints):
+        pre, post = tf.dh_placement(content.convention, val(row.theta) * unit, val(row.d), val(row.a),
                                     val(row.alpha) * unit, lib=Exact)
         sym = joint_symbol_name(row.name, i, taken)
         taken.add(sym)
@@ -208,7 +208,7 @@ def _from_description(desc: Description, robot: Robot, keep) -> ExactRobot:
             Js.append(sp.Matrix(vals(link.pseudo_inertia)))
         else:
             Js.append(pseudo_inertia(val(link.mass), vals(link.com), sp.Matrix(vals(link.inertia))))
-    return ExactRobot(name=robot.name, kind=desc.convention, joints=joints, J=Js, g=g, base=base,
+    return ExactRobot(name=robot.name, kind=content.convention, joints=joints, J=Js, g=g, base=base,
                       params=params, values=values, exact=True)
 
 
