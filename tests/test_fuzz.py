@@ -46,6 +46,7 @@ ROOT = Path(__file__).resolve().parent.parent
 YAML_FILES = sorted((ROOT / "robots").glob("*.yaml"))
 URDF_NAMES = ("double_pendulum", "ur5", "panda", "baxter")
 OK = ("loaded", "refused")
+CLASSES = ("loaded", "refused (RobotFileError)", "traceback", "hang")   # always in the summary
 
 # -- the child: loads files (or runs the CLI on them) and reports one outcome per file as JSON ----
 
@@ -129,7 +130,7 @@ def outcome_summary(request, tmp_path_factory):
     if not OUTCOMES:
         return
     profile = "thorough" if THOROUGH else "ci"
-    counts = dict(sorted(OUTCOMES.items()))
+    counts = {k: OUTCOMES.get(k, 0) for k in CLASSES} | dict(sorted(OUTCOMES.items()))
     path = tmp_path_factory.getbasetemp() / "fuzz_outcomes.json"
     path.write_text(json.dumps({"profile": profile, "counts": counts}, indent=1), encoding="utf-8")
     line = (f"fuzz ({profile}): {sum(OUTCOMES.values())} cases: "
