@@ -63,6 +63,7 @@ def alarm(*_):
 
 signal.signal(signal.SIGALRM, alarm)
 import numpy as np
+import lagdyn
 from lagdyn.errors import RobotFileError
 if mode == "cli":
     from lagdyn.cli import COMMANDS, run
