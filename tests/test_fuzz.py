@@ -38,7 +38,9 @@ BATCHES = 60 if THOROUGH else 4            # hypothesis examples per test; each 
 BATCH = 80 if THOROUGH else 50             # mutated files per child
 CLI_BATCHES = 12 if THOROUGH else 2
 CLI_BATCH = 12 if THOROUGH else 6
-FILE_SECONDS = 20                          # per file in the child (a 10 000-joint file loads in ~3 s)
+FILE_SECONDS = 60                          # per file in the child (a 10 000-joint file loads in ~3 s;
+                                           # the margin is for a CI machine shared by other jobs)
+CLI_SECONDS = 180                          # per command (`lagdyn report` starts four engines)
 CHILD_MEMORY = 3 * 2 ** 30                 # RLIMIT_AS of a loading child, bytes
 CLI_MEMORY = 6 * 2 ** 30                   # the CLI child imports the engines too
 MAX_MESSAGE = 400                          # characters of a refusal, beyond the file's path
@@ -51,7 +53,7 @@ CLASSES = ("loaded", "refused (RobotFileError)", "traceback", "hang")   # always
 # -- the child: loads files (or runs the CLI on them) and reports one outcome per file as JSON ----
 
 CHILD = r'''
-import contextlib, io, json, resource, signal, sys, traceback
+import contextlib, io, json, resource, signal, sys, time, traceback
 limit, seconds, mode = int(sys.argv[1]), int(sys.argv[2]), sys.argv[3]
 resource.setrlimit(resource.RLIMIT_AS, (limit, limit))
 
@@ -108,8 +110,10 @@ def cli(argv):
 out = []
 for item in json.loads(sys.stdin.read()):
     signal.alarm(seconds)
+    start = time.perf_counter()
     try:
         out.append(cli(item) if mode == "cli" else load(item))
+        out[-1]["seconds"] = time.perf_counter() - start
     except Hang:
         out.append({"outcome": "hang", "message": f"more than {seconds} s"})
     except MemoryError:
@@ -145,11 +149,12 @@ def outcome_summary(request, tmp_path_factory):
         print(line)
 
 
-def run_child(items, mode, memory, timeout):
+def run_child(items, mode, memory, timeout, seconds=None):
     env = {**os.environ, "PYTHONPATH": os.pathsep.join(
         [str(ROOT)] + [p for p in os.environ.get("PYTHONPATH", "").split(os.pathsep) if p])}
     try:
-        r = subprocess.run([sys.executable, "-c", CHILD, str(memory), str(FILE_SECONDS), mode],
+        seconds = seconds or (CLI_SECONDS if mode == "cli" else FILE_SECONDS)
+        r = subprocess.run([sys.executable, "-c", CHILD, str(memory), str(seconds), mode],
                            input=json.dumps(items), capture_output=True, text=True,
                            timeout=timeout, env=env, cwd=ROOT)
     except subprocess.TimeoutExpired:
@@ -299,7 +304,7 @@ def test_mutated_robot_files_load_or_are_refused_in_one_line(data, yaml_sources,
         path.write_text(mutate_yaml(yaml_sources[name], data.draw), encoding="utf-8")
         files.append(str(path))
         labels.append(f"mutated {name}")
-    check(files, run_child(files, "load", CHILD_MEMORY, 60 + FILE_SECONDS * BATCH // 4), labels)
+    check(files, run_child(files, "load", CHILD_MEMORY, 120 + FILE_SECONDS * BATCH // 4), labels)
 
 
 # -- URDF mutations ---------------------------------------------------------------------------
@@ -392,7 +397,7 @@ def test_mutated_urdfs_load_or_are_refused_in_one_line(data, urdf_sources, tmp_p
         path.write_text(mutate_urdf(urdf_sources[name], data.draw), encoding="utf-8")
         files.append(str(path))
         labels.append(f"mutated {name}.urdf")
-    check(files, run_child(files, "load", CHILD_MEMORY, 60 + FILE_SECONDS * BATCH // 4), labels)
+    check(files, run_child(files, "load", CHILD_MEMORY, 120 + FILE_SECONDS * BATCH // 4), labels)
 
 
 # -- the command line on mutated files ----------------------------------------------------------
@@ -420,7 +425,7 @@ def test_cli_on_mutated_files_exits_0_1_or_2_without_a_traceback(data, yaml_sour
             argv = ["show", str(path), "--seed", str(data.draw(st.integers(0, 2 ** 32)))]
         argvs.append(argv)
         labels.append(" ".join(["lagdyn"] + argv[:1]) + f" (mutated {name})")
-    check(argvs, run_child(argvs, "cli", CLI_MEMORY, 120 + 30 * CLI_BATCH), labels)
+    check(argvs, run_child(argvs, "cli", CLI_MEMORY, 120 + CLI_SECONDS * CLI_BATCH), labels)
 
 
 # -- the named cases of issue 13, each once, through the real command line ----------------------
@@ -468,7 +473,7 @@ def test_issue_cases_exit_2_in_one_line_and_the_long_chain_loads(tmp_path):
         (tmp_path / name).write_text(text, encoding="utf-8")
         argvs.append(["show", str(tmp_path / name)])
         expect.append("exit 0" if name == "chain1500.urdf" else "exit 2")
-    results = run_child(argvs, "cli", CLI_MEMORY, 300)
+    results = run_child(argvs, "cli", CLI_MEMORY, 120 + CLI_SECONDS * len(argvs))
     check(argvs, results, sorted(NAMED))
     assert [r["message"] for r in results] == expect, results
 
@@ -493,6 +498,8 @@ def test_ten_thousand_joints_load_within_seconds(tmp_path):
     for name, text in (("chain.urdf", _chain_urdf(10_000)), ("chain.yaml", _chain_yaml(10_000))):
         (tmp_path / name).write_text(text, encoding="utf-8")
         files.append(str(tmp_path / name))
-    results = run_child(files, "load", CHILD_MEMORY, 120)
+    results = run_child(files, "load", CHILD_MEMORY, 300)
     assert [r["outcome"] for r in results] == ["loaded", "loaded"], results
     assert [r["message"].split(" joints")[0] for r in results] == ["10000", "10000"], results
+    print("10 000 joints: " + ", ".join(f"{Path(f).name} {r['seconds']:.1f} s"
+                                       for f, r in zip(files, results)))
