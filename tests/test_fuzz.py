@@ -227,15 +227,17 @@ HOSTILE = st.one_of(
 
 # -- YAML mutations ---------------------------------------------------------------------------
 
-def paths(tree, prefix=()):
-    """Every place in a parsed YAML document: tuples of keys and indices."""
-    out = [prefix]
-    if isinstance(tree, dict):
-        for k, v in tree.items():
-            out += paths(v, prefix + (k,))
-    elif isinstance(tree, list):
-        for i, v in enumerate(tree):
-            out += paths(v, prefix + (i,))
+def paths(tree, limit=5000):
+    """Places in a parsed YAML document (tuples of keys and indices), at most `limit` of them,
+    breadth first (a document grown by shared rows has more places than can be listed)."""
+    out, queue = [], [((), tree)]
+    while queue and len(out) < limit:
+        prefix, node = queue.pop(0)
+        out.append(prefix)
+        items = node.items() if isinstance(node, dict) else enumerate(node) \
+            if isinstance(node, list) else ()
+        queue.extend((prefix + (k,), v) for k, v in items)
+        del queue[limit:]
     return out
 
 
@@ -270,7 +272,7 @@ def mutate_yaml(data, draw) -> str:
             duplicate = True
         elif op == "share" and isinstance(parent, list):       # the same row twice (an alias)
             parent.append(parent[key])
-        elif op == "grow" and isinstance(parent, list):
+        elif op == "grow" and isinstance(parent, list) and len(places) < 5000:
             parent.extend([copy.deepcopy(parent[key])] * draw(st.sampled_from([10, 1000])))
     text = yaml.safe_dump(doc, sort_keys=False, allow_unicode=True, width=1 << 30)
     for marker, splice in SPLICES.items():
@@ -366,7 +368,7 @@ def mutate_urdf(text: str, draw) -> str:
             depth = draw(st.sampled_from([50, 5000, 100_000]))
             inside = "<x>" * depth + "</x>" * depth
         elif op == "many":                   # hundreds of copies of one element
-            if el in parents:
+            if el in parents and len(elements) < 5000:
                 parent = parents[el]
                 for _ in range(draw(st.sampled_from([100, 2000]))):
                     parent.append(copy.deepcopy(el))
