@@ -348,7 +348,7 @@ def mutate_urdf(text: str, draw) -> str:
         elif op == "delete" and el in parents:
             parents[el].remove(el)
         elif op == "cycle":                  # a joint from a link back to an ancestor
-            links = [l.get("name") for l in root.findall("link")]
+            links = [l.get("name") for l in root.findall("link") if l.get("name") is not None]
             if len(links) >= 2:
                 a, b = draw(st.sampled_from(links)), draw(st.sampled_from(links))
                 j = ET.SubElement(root, "joint", name=f"cycle_{a}_{b}", type="revolute")
