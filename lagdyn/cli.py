@@ -7,7 +7,7 @@ import argparse
 import importlib
 import sys
 
-from .errors import RobotFileError
+from .errors import RobotFileError, UsageError
 
 # name -> (module, one-line help)
 COMMANDS = {
@@ -22,9 +22,16 @@ COMMANDS = {
 }
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse, with a bad option reported in one line (no usage block), exit status 2."""
+
+    def error(self, message):
+        self.exit(2, f"{self.prog}: {' '.join(message.split())} (see {self.prog} --help)\n")
+
+
 def build_parser(commands: dict) -> argparse.ArgumentParser:
     from . import __version__
-    parser = argparse.ArgumentParser(prog="lagdyn", description=(
+    parser = _Parser(prog="lagdyn", description=(
         "Dynamic models τ = M(q) q̈ + C(q, q̇) + G(q) of robots, by the course's Lagrange–Euler "
         "algorithm, checked against Pinocchio and MuJoCo."))
     parser.add_argument("--version", action="version", version=f"lagdyn {__version__}")
@@ -32,12 +39,7 @@ def build_parser(commands: dict) -> argparse.ArgumentParser:
     for name, (module, help_text) in commands.items():
         p = sub.add_parser(name, help=help_text, description=help_text)
         p.set_defaults(_module=module)
-        try:
-            importlib.import_module(module).add_arguments(p)
-        except ModuleNotFoundError as e:          # a command of a missing optional part
-            if e.name != module:
-                raise
-            p.set_defaults(_missing=True)
+        importlib.import_module(module).add_arguments(p)
     return parser
 
 
@@ -47,12 +49,9 @@ def run(commands: dict, argv=None) -> int:
     if not getattr(args, "command", None):
         parser.print_help()
         return 2
-    if getattr(args, "_missing", False):
-        print(f"lagdyn: the command '{args.command}' is not available in this build", file=sys.stderr)
-        return 2
     try:
         return int(importlib.import_module(args._module).run(args) or 0)
-    except RobotFileError as e:
+    except (RobotFileError, UsageError) as e:       # a user mistake: one line, exit 2
         print(f"lagdyn: {e}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:

@@ -5,12 +5,12 @@ from __future__ import annotations
 import sys
 
 import lagdyn
+from lagdyn.commands import load_robot, robot_file_options
 from lagdyn.errors import RobotFileError
 from lagdyn.export import FORMATS, export, write
 
 
 def add_arguments(p):
-    from lagdyn.commands import robot_file_options
     robot_file_options(p)
     p.add_argument("robot", help="robot file (.yaml), URDF or a name from `lagdyn robots`")
     p.add_argument("--format", choices=FORMATS, default="urdf", help="urdf (default) or mjcf")
@@ -18,7 +18,6 @@ def add_arguments(p):
 
 
 def run(args) -> int:
-    from lagdyn.commands import load_robot
     robot = load_robot(args, args.robot)
     try:
         if args.output:

@@ -7,6 +7,7 @@ import os
 import sys
 from pathlib import Path
 
+from lagdyn.commands import whole_number
 from lagdyn.errors import RobotFileError
 
 
@@ -17,11 +18,11 @@ def add_arguments(p):
     p.add_argument("--assignment", help="assignment file (YAML)")
     p.add_argument("--out", required=True, help="output folder: gradebook.csv, summary.md, summary.html "
                    "and results/<submission>/results.json + feedback.md")
-    p.add_argument("--jobs", type=int, default=os.cpu_count() or 1,
+    p.add_argument("--jobs", type=whole_number(1, 1024), default=os.cpu_count() or 1,
                    help="submissions graded at once on this machine (default: one per core)")
     p.add_argument("--scheduler", metavar="tcp://HOST:PORT",
                    help="grade on the Dask cluster of this scheduler instead (one task per submission)")
-    p.add_argument("--retries", type=int, default=1,
+    p.add_argument("--retries", type=whole_number(0, 100), default=1,
                    help="with --scheduler: times a task that raised is tried again (default: 1)")
     p.add_argument("--isolation", choices=("auto", "root", "userns", "plain"), default="auto")
     add_language(p)

@@ -6,12 +6,12 @@ from pathlib import Path
 from rich.console import Console
 
 import lagdyn
-from lagdyn.errors import RobotFileError
+from lagdyn.commands import load_robot, robot_file_options
+from lagdyn.errors import UsageError, shown
 from lagdyn.files import write_atomic
 
 
 def add_arguments(p):
-    from lagdyn.commands import robot_file_options
     robot_file_options(p)
     p.add_argument("robot", help="robot file, URDF or bundled name")
     p.add_argument("--keep", metavar="m1,L1,...",
@@ -30,14 +30,12 @@ def add_arguments(p):
 def run(args) -> int:
     from lagdyn.closed_form import symbolic
 
-    from lagdyn.commands import load_robot
-
     robot = load_robot(args, args.robot)
     keep = None if args.keep is None else [k.strip() for k in args.keep.split(",") if k.strip()]
     out, err = Console(highlight=False), Console(stderr=True, highlight=False)
     for flag, path in (("--latex", args.latex), ("--python", args.python)):
         if path and not Path(path).resolve().parent.is_dir():
-            raise RobotFileError(path, flag, "the folder to write into does not exist")
+            raise UsageError(flag, f"the folder to write {shown(path)} into does not exist")
     with err.status(f"deriving the closed-form model of {robot.name} ({robot.dof} DoF)..."):
         model = symbolic(robot, keep=keep, simplify=not args.no_simplify)
         text = model.text(steps=args.steps, course_notation=args.course_notation,
@@ -60,4 +58,4 @@ def write_output(path: str, flag: str, text: str) -> None:
     try:
         write_atomic(path, text)
     except OSError as e:
-        raise RobotFileError(path, flag, f"cannot write the file ({e.strerror})") from None
+        raise UsageError(flag, f"cannot write {shown(path)} ({e.strerror})") from None

@@ -10,7 +10,7 @@ import sys
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
-from lagdyn.commands import positive_number, subset_of, whole_number
+from lagdyn.commands import positive_number, seed, subset_of, whole_number
 
 import argparse
 
@@ -33,7 +33,7 @@ def add_arguments(p):
                    help="robot file (.yaml), URDF or a name from `lagdyn robots`; "
                         f"default: {' and '.join(DEFAULT_ROBOTS)}")
     p.add_argument("--samples", type=whole_number(1), default=1000, help="states to compare (default 1000)")
-    p.add_argument("--seed", type=int, default=0, help="seed of the sampled states (default 0)")
+    p.add_argument("--seed", type=seed, default=0, help="seed of the sampled states (default 0)")
     p.add_argument("--engines", type=subset_of(ENGINES), default=None,
                    help=f"comma-separated engines to compare with, of {','.join(ENGINES)} "
                         "(default: every engine that accepts the robot)")
