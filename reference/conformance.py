@@ -48,7 +48,7 @@ import numpy as np
 
 import lagdyn
 
-from .comparison import LABELS, QUANTITIES, engine_values, gravity_scale, lagdyn_values, scales  # noqa: F401
+from .comparison import LABELS, QUANTITIES, engine_values, gravity_scale, lagdyn_values, scales  # noqa: F401 (the suite's names)
 from .comparison import difference
 from .engines import ENGINES, EngineError, engine, refusal
 

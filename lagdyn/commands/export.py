@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import sys
 
-import lagdyn
 from lagdyn.commands import load_robot, robot_file_options
 from lagdyn.errors import RobotFileError
 from lagdyn.export import FORMATS, export, write

@@ -5,7 +5,6 @@ import numpy as np
 from rich.console import Console
 from rich.table import Table
 
-import lagdyn
 from lagdyn.commands import finite_number, load_robot, robot_file_options, seed
 from lagdyn.errors import UsageError
 

@@ -28,7 +28,6 @@ from rich.console import Console
 from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 from rich.table import Table
 
-import lagdyn
 from lagdyn.commands import load_robot, robot_file_options
 from lagdyn.errors import RobotFileError, UsageError, shown
 from lagdyn.files import write_atomic

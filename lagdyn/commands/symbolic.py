@@ -5,7 +5,6 @@ from pathlib import Path
 
 from rich.console import Console
 
-import lagdyn
 from lagdyn.commands import load_robot, robot_file_options
 from lagdyn.errors import UsageError, shown
 from lagdyn.files import write_atomic

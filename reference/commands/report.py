@@ -10,7 +10,7 @@ import sys
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
-from lagdyn.commands import positive_number, seed, subset_of, whole_number
+from lagdyn.commands import load_robot, positive_number, robot_file_options, seed, subset_of, whole_number
 
 import argparse
 
@@ -25,7 +25,6 @@ EXAMPLES = """examples:
 
 
 def add_arguments(p):
-    from lagdyn.commands import robot_file_options
     p.epilog = EXAMPLES
     p.formatter_class = argparse.RawDescriptionHelpFormatter
     robot_file_options(p)
@@ -57,7 +56,6 @@ def reproduce(arg: str, args, engines, tolerance: float) -> str:
 
 
 def run(args) -> int:
-    import lagdyn
     from rich.console import Console
 
     from reference.engines import engines_for
@@ -65,7 +63,6 @@ def run(args) -> int:
 
     tolerance = args.tolerance or DEFAULT_TOLERANCE
     names = list(dict.fromkeys(args.robots or DEFAULT_ROBOTS))
-    from lagdyn.commands import load_robot
     robots = [(arg, load_robot(args, arg)) for arg in names]     # bad input: exit 2 before any work
     console, err = Console(), Console(stderr=True)
     results, folders, written = [], set(), []
