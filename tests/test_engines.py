@@ -4,6 +4,7 @@ from __future__ import annotations
 import os
 import subprocess
 import sys
+import re
 import xml.etree.ElementTree as ET
 from importlib import metadata
 from pathlib import Path
@@ -450,3 +451,18 @@ joints:
     np.testing.assert_allclose(eng.mass_matrix(q), robot.mass_matrix(q), rtol=0, atol=1e-14)
     with pytest.raises(NotImplementedError):
         eng.coriolis_matrix(q, q)
+
+
+def test_drake_takes_a_urdf_whose_robot_has_no_name(tmp_path):
+    """Drake names its model instance after <robot name>, and an empty one ends the process
+    (an assertion, no exception): the engine names it in memory and says so. Found by the fuzz
+    suite (tests/test_fuzz.py)."""
+    from lagdyn.catalog import standard_arms
+    src = standard_arms()["double_pendulum"].read_text()
+    path = tmp_path / "noname.urdf"
+    path.write_text(re.sub(r'(<robot\b[^>]*?)\bname="[^"]*"', r'\1name=""', src, count=1))
+    robot = lagdyn.load(path)
+    eng = reference.engine("drake", robot)
+    assert any("has no name" in w for w in eng.warnings)
+    q = robot.sample(3, seed=0)
+    np.testing.assert_allclose(eng.mass_matrix(q), robot.mass_matrix(q), rtol=1e-12, atol=1e-14)

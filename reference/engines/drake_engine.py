@@ -86,9 +86,14 @@ class _Captured(logging.Handler):
 def prepare_urdf(text: bytes) -> tuple[str | None, list[str]]:
     """The URDF text without what Drake refuses and what plays no part in rigid-body dynamics:
     a <mimic> on a fixed joint (which moves nothing) and a <transmission> naming a joint the
-    file does not have. None when there is neither (the original file is parsed as it is)."""
+    file does not have; and a name for a robot that has none (Drake names its model instance
+    after it and ends the whole process on an empty one, an assertion no exception reports).
+    None when there is nothing to change (the original file is parsed as it is)."""
     root = ET.fromstring(text)
     notes = []
+    if not (root.get("name") or "").strip():
+        root.set("name", "unnamed_robot")
+        notes.append("the <robot> has no name: named 'unnamed_robot' (Drake needs a model name)")
     joints = {j.get("name") for j in root.findall("joint")}
     mimics = 0
     for joint in root.findall("joint"):
