@@ -39,7 +39,10 @@ def build_parser(commands: dict) -> argparse.ArgumentParser:
     for name, (module, help_text) in commands.items():
         p = sub.add_parser(name, help=help_text, description=help_text)
         p.set_defaults(_module=module)
-        importlib.import_module(module).add_arguments(p)
+        command = importlib.import_module(module)
+        command.add_arguments(p)
+        if getattr(command, "EXAMPLES", None) and not p.epilog:      # --help ends with examples
+            p.epilog, p.formatter_class = command.EXAMPLES, argparse.RawDescriptionHelpFormatter
     return parser
 
 

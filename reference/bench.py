@@ -23,8 +23,11 @@ import lagdyn
 from lagdyn import fast
 from lagdyn.robotfile import robot_from_dict
 
-ROUTES = ("literal", "fast", "newton_euler", "pinocchio", "mujoco", "pinocchio_native", "mujoco_native")
+from .engines import ENGINES, refusal
+
 NATIVE = ("pinocchio_native", "mujoco_native")
+ROUTES = ("literal", "fast", "newton_euler", *ENGINES, *NATIVE)      # every registered engine
+API_SAMPLES = 1000      # samples for an engine timed through its Python API (one call a sample)
 PARTS = ("MCG", "M", "C", "G", "tau", "qdd", "Cmat")
 SWEEP = (1, 10, 100, 1000, 10000)
 
@@ -118,6 +121,28 @@ def _engine_calls(eng, q, qd, qdd, tau):
     return {"MCG": MCG, "M": M, "C": C, "G": G, "tau": tau, "qdd": qdd}
 
 
+def _api_calls(eng, q, qd, qdd, tau):
+    """Callables per part for an engine without a hand-written loop of its own calls (Drake,
+    the Robotics Toolbox): its single-state methods of the Engine API, one call a sample."""
+    parts = {"M": (eng._mass_matrix, q), "C": (eng._coriolis, q, qd), "G": (eng._gravity, q),
+             "tau": (eng._inverse_dynamics, q, qd, qdd), "qdd": (eng._forward_dynamics, q, qd, tau)}
+
+    def loop(f, *arrays):
+        def run():
+            for xs in zip(*arrays):
+                f(*xs)
+        return run
+
+    calls = {k: loop(*v) for k, v in parts.items()}
+
+    def MCG():
+        for x, v in zip(q, qd):
+            eng._mass_matrix(x)
+            eng._coriolis(x, v)
+            eng._gravity(x)
+    return {"MCG": MCG, **calls}
+
+
 def _lagdyn_calls(robot, q, qd, qdd, tau, literal_samples):
     ql, qdl = q[:literal_samples], qd[:literal_samples]
 
@@ -193,9 +218,14 @@ def measure(robot, batch=10000, repeats=5, routes=ROUTES, literal_samples=20, se
     from .native import NativeUnavailable
     q, qd, qdd, tau = states(robot, batch, seed)
     calls = {k: v for k, v in _lagdyn_calls(robot, q, qd, qdd, tau, literal_samples).items() if k in routes}
-    for name in ("pinocchio", "mujoco"):
-        if name in routes:
+    for name in ENGINES:
+        if name not in routes or refusal(name, robot):
+            continue
+        if name in ("pinocchio", "mujoco"):          # their own calls, looped by hand
             calls[name] = (_engine_calls(engine(name, robot), q, qd, qdd, tau), batch)
+        else:
+            k = min(batch, API_SAMPLES)
+            calls[name] = (_api_calls(engine(name, robot), q[:k], qd[:k], qdd[:k], tau[:k]), k)
     for parts, _ in calls.values():            # warm up (numba compiles on the first call)
         for f in parts.values():
             f()

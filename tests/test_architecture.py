@@ -110,3 +110,15 @@ def test_lagdyn_imports_no_engine_and_not_the_harness(forbidden):
 def test_the_cycle_finder_finds_a_cycle():
     assert internal_cycles({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}) == [["a", "b", "c"]]
     assert internal_cycles({"a": {"b"}, "b": set()}) == []
+
+
+def test_every_command_help_ends_with_examples():
+    """Each command's --help ends with two or more examples (`lagdyn NAME ...` lines)."""
+    from reference.cli import ENGINE_COMMANDS
+    from lagdyn.cli import COMMANDS, build_parser
+    parser = build_parser({**COMMANDS, **ENGINE_COMMANDS})
+    sub = next(a for a in parser._actions if a.dest == "command")
+    for name, p in sub.choices.items():
+        text = p.format_help()
+        tail = text[text.rindex("examples:"):] if "examples:" in text else ""
+        assert sum(line.startswith(f"  lagdyn {name}") for line in tail.splitlines()) >= 2, name

@@ -75,3 +75,17 @@ def test_a_missing_compiler_is_one_line(monkeypatch):
     with pytest.raises(native.NativeUnavailable) as info:
         native.build("pinocchio")
     assert "\n" not in str(info.value) and "compiler" in str(info.value)
+
+
+def test_every_registered_engine_is_a_route():
+    """bench takes its engines from the registry: a DH robot file is timed in all four, a URDF
+    in those that take it (rtb refuses URDF robots)."""
+    import lagdyn
+    from reference import bench
+    from reference.engines import ENGINES, engines_for
+    assert set(ENGINES) <= set(bench.ROUTES)
+    for name in ("course_rp", "double_pendulum"):
+        robot = lagdyn.load(name)
+        out = bench.measure(robot, batch=20, repeats=1, routes=ENGINES)
+        assert sorted(out) == sorted(engines_for(robot))
+        assert all(v > 0 and np.isfinite(v) for parts in out.values() for v in parts.values())

@@ -9,6 +9,11 @@ from lagdyn.errors import RobotFileError
 from lagdyn.export import FORMATS, export, write
 
 
+EXAMPLES = """examples:
+  lagdyn export puma560                       the robot file as URDF (the default format), on stdout
+  lagdyn export course_rp --format mjcf -o course_rp.xml"""
+
+
 def add_arguments(p):
     robot_file_options(p)
     p.add_argument("robot", help="robot file (.yaml), URDF or a name from `lagdyn robots`")

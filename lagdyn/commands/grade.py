@@ -7,6 +7,12 @@ import lagdyn
 from lagdyn.errors import RobotFileError
 
 
+EXAMPLES = """examples:
+  lagdyn grade entrega3.ipynb --robot robot.yaml
+  lagdyn grade solution.py --robot arm3.yaml --assignment assignment.yaml --lang es
+  lagdyn grade folder/ --results out/results.json --feedback out/feedback.md"""
+
+
 def add_arguments(p):
     p.add_argument("submission", help="the student's .py file, .ipynb notebook, or a folder holding one")
     p.add_argument("--robot", help="robot file, URDF or bundled name (default: the assignment's 'robot')")

@@ -11,6 +11,12 @@ from lagdyn.commands import whole_number
 from lagdyn.errors import RobotFileError
 
 
+EXAMPLES = """examples:
+  lagdyn grade-batch submissions/ --robot robot.yaml --out grades/
+  lagdyn grade-batch submissions/ --assignment assignment.yaml --out grades/ --jobs 2 --lang es
+  lagdyn grade-batch submissions/ --robot robot.yaml --out grades/ --scheduler tcp://10.0.0.5:8786"""
+
+
 def add_arguments(p):
     from lagdyn.commands.grade import add_language
     p.add_argument("folder", help="one submission per entry: a .py or .ipynb file, or a folder")

@@ -8,6 +8,11 @@ import lagdyn
 from lagdyn.errors import RobotFileError
 
 
+EXAMPLES = """examples:
+  lagdyn grade-bundle --robot robot.yaml                  autograder.zip (the default name) to upload
+  lagdyn grade-bundle --assignment assignment.yaml --out entrega3.zip"""
+
+
 def add_arguments(p):
     p.add_argument("--robot", help="robot file, URDF or bundled name (default: the assignment's 'robot')")
     p.add_argument("--assignment", help="assignment file (YAML), bundled as the autograder's")

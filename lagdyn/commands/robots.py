@@ -13,6 +13,11 @@ import lagdyn
 from lagdyn.catalog import ARMS, standard_arms
 
 
+EXAMPLES = """examples:
+  lagdyn robots                               every name lagdyn.load and the commands accept
+  lagdyn robots | grep ur                     with full paths when not printed to a terminal"""
+
+
 def add_arguments(p):
     pass
 

@@ -9,6 +9,12 @@ from lagdyn.commands import finite_number, load_robot, robot_file_options, seed
 from lagdyn.errors import UsageError
 
 
+EXAMPLES = """examples:
+  lagdyn show                                 course_rp (the default robot) at a sampled state
+  lagdyn show puma560 --q 0 0.5 -0.3 0 0 0    M, C, G of the PUMA at that q (rad)
+  lagdyn show robot.urdf.xacro --xacro-arg prefix:=left_"""
+
+
 def add_arguments(p):
     robot_file_options(p)
     p.add_argument("robot", nargs="?", default="course_rp", help="robot file, URDF or bundled name")

@@ -40,6 +40,12 @@ CSV_BYTES_PER_VALUE = 24     # "-0.12345678901234567," and the like
 MAX_CSV_BYTES = 16 * 2 ** 30
 
 
+EXAMPLES = """examples:
+  lagdyn simulate                             pendulum (the default robot), the course's Euler, 2 s
+  lagdyn simulate course_rp --q0 0 0.5 --qd0 1 0 --integrator rk4 --t-final 5
+  lagdyn simulate puma560 --tau torques.csv --dt 5e-4 --out runs/puma"""
+
+
 def add_arguments(p):
     robot_file_options(p)
     p.add_argument("robot", nargs="?", default="pendulum", help="robot file, URDF or bundled name")

@@ -10,6 +10,12 @@ from lagdyn.errors import UsageError, shown
 from lagdyn.files import write_atomic
 
 
+EXAMPLES = """examples:
+  lagdyn symbolic course_rp                   M, h, C, G, τ with every parameter kept as a symbol
+  lagdyn symbolic course_rp --steps --course-notation
+  lagdyn symbolic puma560 --keep m2,m3 --latex puma.tex --python puma_model.py"""
+
+
 def add_arguments(p):
     robot_file_options(p)
     p.add_argument("robot", help="robot file, URDF or bundled name")

@@ -17,6 +17,12 @@ from reference import bench
 DEFAULT_ROBOTS = ("panda", "ur5", "course_rp")
 
 
+EXAMPLES = """examples:
+  lagdyn bench                                panda, ur5 and course_rp (the default robots), every route
+  lagdyn bench panda --routes fast,pinocchio,pinocchio_native --no-scaling
+  lagdyn bench panda ur5 baxter --json bench.json"""
+
+
 def add_arguments(p):
     p.add_argument("robots", nargs="*", metavar="ROBOT",
                    help=f"robot files or names (default: {' '.join(DEFAULT_ROBOTS)})")

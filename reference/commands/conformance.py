@@ -11,6 +11,11 @@ from lagdyn.commands import seed, whole_number
 from lagdyn.files import write_atomic
 
 
+EXAMPLES = """examples:
+  lagdyn conformance                          reports/conformance.md (the default), 200 states a robot
+  lagdyn conformance --samples 50 --out /tmp/conformance.md"""
+
+
 def add_arguments(p):
     p.add_argument("--samples", type=whole_number(3), default=200,
                    help="states per robot for the lagdyn API (default 200; the literal L1–L10 path "
