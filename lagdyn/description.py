@@ -215,3 +215,15 @@ def from_pseudo_inertia(J) -> tuple[float, np.ndarray, np.ndarray]:
     I_o = np.trace(Sigma) * np.eye(3) - Sigma
     I_c = I_o - m * (c @ c * np.eye(3) - np.outer(c, c))
     return float(m), c, I_c
+
+
+def immobile_joints(joints, links) -> list[str]:
+    """A warning for each joint that moves no mass and no inertia (its subtree is massless):
+    M(q) is then singular, which a reader says at load time. Joints come after their parents."""
+    massive = [l.mass > 0 or np.abs(l.inertia).max() > 0 for l in links]
+    for i in range(len(joints) - 1, -1, -1):           # a massive child makes its parent move mass
+        p = joints[i].parent
+        if p >= 0 and massive[i]:
+            massive[p] = True
+    return [f"joint '{joint.name}' moves no mass and no inertia: M(q) is singular "
+            "(forward dynamics is undefined)" for joint, moves in zip(joints, massive) if not moves]

@@ -40,6 +40,7 @@ import numpy as np
 from . import transforms as tf
 from .errors import RobotFileError
 from .model import Joint, Link, Robot
+from .description import immobile_joints
 from .robotfile import physical_problem
 
 MAX_FILE_BYTES = 16 * 2 ** 20          # one file
@@ -349,7 +350,7 @@ class _Reader:
         if not np.all(np.isfinite(base)):
             raise RobotFileError(str(self.main), "<worldbody>", "base placement out of range")
         links = [self.lump(i) for i in range(len(self.joints))]
-        self.warn_immobile(links)
+        self.warnings += immobile_joints(self.joints, links)
         return Robot(name=root.get("model") or self.main.stem, joints=self.joints, links=links,
                      g=g, base=base, source=str(self.main), kind="mjcf", warnings=self.warnings)
 
@@ -663,13 +664,3 @@ class _Reader:
             self.warnings.append(f"body '{self.link_names[i]}': {problem}")
         return Link(name=self.link_names[i], mass=float(m_tot), com=com, inertia=I)
 
-    def warn_immobile(self, links):
-        massive = [l.mass > 0 or np.abs(l.inertia).max() > 0 for l in links]
-        for i in range(len(self.joints) - 1, -1, -1):
-            p = self.joints[i].parent
-            if p >= 0 and massive[i]:
-                massive[p] = True
-        for joint, moves in zip(self.joints, massive):
-            if not moves:
-                self.warnings.append(f"joint '{joint.name}' moves no mass and no inertia: "
-                                     "M(q) is singular (forward dynamics is undefined)")

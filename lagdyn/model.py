@@ -70,7 +70,7 @@ class Robot(Description):
         return fast.forward_dynamics(self, q, qd, tau)
 
     def task_space(self, q, qd, frame=None, rows=None):
-        """Mx, Cx, Gx and J of the link `frame` (default: the last), COURSE.md §5."""
+        """Mx, Cx, Gx and J of the link `frame` (default: the last), docs/course.md §5."""
         return _task_space(self, q, qd, frame, rows)
 
     __repr__ = Description.__repr__

@@ -1,6 +1,6 @@
 """The recursive Newton–Euler algorithm: the second, independent in-house route to τ.
 
-The course's one-link Newton–Euler (COURSE.md §1) applied link by link, with 3-vectors
+The course's one-link Newton–Euler (docs/course.md §1) applied link by link, with 3-vectors
 expressed in the base frame 0:
 
 Outward (base to tips), joint i on link p = parent(i), axis z_i through the point a_i:

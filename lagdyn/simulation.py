@@ -1,4 +1,4 @@
-"""Dynamic simulation (COURSE.md §6): integrate q̈ = M(q)⁻¹ (τ − C(q, q̇) − G(q)) in time.
+"""Dynamic simulation (docs/course.md §6): integrate q̈ = M(q)⁻¹ (τ − C(q, q̇) − G(q)) in time.
 
 One step from (t, q, q̇) to t + Δt, with q̈ = f(t, q, q̇) the forward dynamics:
 

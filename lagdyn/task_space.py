@@ -1,4 +1,4 @@
-"""Dynamics in task space (COURSE.md §5): T = M_x ẍ + C_x + G_x for one link frame.
+"""Dynamics in task space (docs/course.md §5): T = M_x ẍ + C_x + G_x for one link frame.
 
 x stacks the origin of link frame k and its orientation, in base frame 0, linear rows first:
 ẋ = J q̇ = [v_k; ω_k] (Pinocchio's LOCAL_WORLD_ALIGNED), ẍ = J q̈ + J̇ q̇. Column j of J, for

@@ -20,6 +20,7 @@ import numpy as np
 from . import transforms as tf
 from .errors import RobotFileError, shown
 from .model import Joint, Link, Robot
+from .description import immobile_joints
 from .robotfile import MAX_JOINTS, MAX_MAGNITUDE, physical_problem
 
 MOVING = {"revolute": "revolute", "continuous": "revolute", "prismatic": "prismatic"}
@@ -213,7 +214,7 @@ class _Builder:
         if len(self.joints) > MAX_JOINTS:
             self.fail("<robot>", f"{len(self.joints)} moving joints: at most {MAX_JOINTS}")
         out_links = [self.lump(i) for i in range(len(self.joints))]
-        self.warn_immobile(out_links)
+        self.warnings += immobile_joints(self.joints, out_links)
         name = root.get("name") or Path(file).stem
         return Robot(name=name, joints=self.joints, links=out_links, g=self.g.copy(),
                      source=file, kind="urdf", warnings=self.warnings)
@@ -299,14 +300,3 @@ class _Builder:
             I += Ic + m * (r @ r * np.eye(3) - np.outer(r, r))
         return Link(name=first[0], mass=m_tot, com=com, inertia=I)
 
-    def warn_immobile(self, links):
-        """A joint that moves no mass and no inertia makes M(q) singular: say so at load time."""
-        massive = [l.mass > 0 or np.abs(l.inertia).max() > 0 for l in links]
-        for i in range(len(self.joints) - 1, -1, -1):       # children come after parents
-            p = self.joints[i].parent
-            if p >= 0 and massive[i]:
-                massive[p] = True
-        for joint, moves in zip(self.joints, massive):
-            if not moves:
-                self.warnings.append(f"joint '{joint.name}' moves no mass and no inertia: "
-                                     "M(q) is singular (forward dynamics is undefined)")

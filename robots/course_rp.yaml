@@ -1,4 +1,4 @@
-# The worked example of the course (COURSE.md §4): a fixed vertical post, joint 1 revolute about
+# The worked example of the course (docs/course.md §4): a fixed vertical post, joint 1 revolute about
 # the vertical axis, joint 2 prismatic; point masses m1 at distance L1 along z1, m2 at the origin
 # of frame 2. Expected: M = [[m1 L1² + m2 d2², 0], [0, m2]], C = [2 m2 d2 θ̇1 ḋ2, −m2 d2 θ̇1²], G = 0.
 name: course-rp

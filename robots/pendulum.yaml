@@ -1,4 +1,4 @@
-# The course's one-link warm-up (COURSE.md §1): a link of mass M hinged at A, its centre of mass
+# The course's one-link warm-up (docs/course.md §1): a link of mass M hinged at A, its centre of mass
 # at distance L, angle θ measured from the horizontal. The hinge axis z0 is horizontal, so
 # gravity points along −y of frame 0; the COM lies on x1. Expected: τ = M L² θ̈ + M g L cos θ.
 name: pendulum

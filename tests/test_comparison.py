@@ -215,7 +215,7 @@ def test_conformance_uses_this_module():
 # -- centres of mass ------------------------------------------------------------------------------
 
 def test_centres_of_mass_of_the_course_example():
-    """COURSE.md §4: link 1's COM at L1 along z1 (turning with θ1), link 2's at the origin of
+    """docs/course.md §4: link 1's COM at L1 along z1 (turning with θ1), link 2's at the origin of
     frame 2, d2 along z1."""
     robot = lagdyn.load("course_rp")
     q = np.array([0.4, 0.7])

@@ -47,7 +47,7 @@ def close(a, b, rel=1e-12):
     np.testing.assert_allclose(a, b, rtol=0, atol=rel * (1.0 + np.abs(b).max(initial=0.0)))
 
 
-# -- the course's worked example (COURSE.md §4) ------------------------------------------------
+# -- the course's worked example (docs/course.md §4) ------------------------------------------------
 # Joint 1 turns about the vertical z0 and carries a point mass m1 at distance L1 along z1, which
 # lies in the horizontal plane (alpha1 = -90°); joint 2 slides along z1 and carries m2 at the
 # origin of frame 2, at distance d2 from the axis. So the kinetic energy is
@@ -118,7 +118,7 @@ def test_course_file_is_the_course_example():
     close(r.inverse_dynamics(q, qd, qdd), tau)
 
 
-# -- the one-link warm-up (COURSE.md §1) -------------------------------------------------------
+# -- the one-link warm-up (docs/course.md §1) -------------------------------------------------------
 # K = ½ M L² θ̇², U = M g L sin θ (θ from the horizontal)  ⇒  τ = M L² θ̈ + M g L cos θ.
 
 @pytest.mark.parametrize("M, L", [(1.2, 0.8), (0.05, 2.5), (30.0, 0.1)])

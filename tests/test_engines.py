@@ -163,7 +163,7 @@ def test_mujoco_fusestatic_off_keeps_every_link(load):
 
 @pytest.mark.parametrize("engine_name", reference.ENGINES)
 def test_gravity_comes_from_the_robot(engine_name):
-    """pendulum.yaml: g along −y of frame 0, the closed form of COURSE.md §1 (rtb reads the
+    """pendulum.yaml: g along −y of frame 0, the closed form of docs/course.md §1 (rtb reads the
     same gravity from the file itself)."""
     robot = lagdyn.load("pendulum")                     # g along −y of frame 0
     eng = reference.engine(engine_name, robot)
@@ -231,7 +231,7 @@ def test_drake_welds_the_root_unless_the_urdf_joins_world(load):
 
 def test_drake_sign_conventions(load):
     """CalcGravityGeneralizedForces = −G; CalcBiasTerm = C; CalcInverseDynamics with empty forces
-    leaves gravity out (checked on pendulum.yaml's closed form, COURSE.md §1)."""
+    leaves gravity out (checked on pendulum.yaml's closed form, docs/course.md §1)."""
     from pydrake.multibody.tree import MultibodyForces
     robot, eng = load("pendulum"), load("pendulum", "drake")
     M, L, g = robot.parameters["M"], robot.parameters["L"], 9.81

@@ -123,7 +123,7 @@ def test_rpy_at_and_near_gimbal_lock(pitch):
 
 
 def test_urdf_is_exact_and_mjcf_floors_point_masses(load):
-    robot = load("course_rp")                    # two point masses (COURSE.md §4)
+    robot = load("course_rp")                    # two point masses (docs/course.md §4)
     urdf = ET.fromstring(to_urdf(robot))
     link1 = urdf.find("link[@name='link1']/inertial")
     assert link1.find("mass").get("value") == "2.0"

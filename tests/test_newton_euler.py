@@ -53,7 +53,7 @@ def random_robot(seed: int, n: int = 6, tree: bool = True) -> Robot:
 # -- the course's closed forms ----------------------------------------------------------------
 
 def test_one_link_of_the_course():
-    """COURSE.md §1: τ = M L² θ̈ + M g L cos θ."""
+    """docs/course.md §1: τ = M L² θ̈ + M g L cos θ."""
     robot = lagdyn.load("pendulum")
     M, L, g = robot.parameters["M"], robot.parameters["L"], 9.81
     q, qd, qdd = states(robot, 50)
@@ -62,7 +62,7 @@ def test_one_link_of_the_course():
 
 
 def test_worked_example_of_the_course():
-    """COURSE.md §4: τ1 = (m1 L1² + m2 d2²) θ̈1 + 2 m2 d2 θ̇1 ḋ2, F2 = m2 d̈2 − m2 d2 θ̇1²."""
+    """docs/course.md §4: τ1 = (m1 L1² + m2 d2²) θ̈1 + 2 m2 d2 θ̇1 ḋ2, F2 = m2 d̈2 − m2 d2 θ̇1²."""
     robot = lagdyn.load("course_rp")
     m1, L1, m2 = (robot.parameters[k] for k in ("m1", "L1", "m2"))
     q, qd, qdd = states(robot, 50)

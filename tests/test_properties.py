@@ -1,4 +1,4 @@
-"""Properties of the dynamic model that need no engine (COURSE.md §2), on every robot of the suite:
+"""Properties of the dynamic model that need no engine (docs/course.md §2), on every robot of the suite:
 
 - K = ½ q̇ᵀ M q̇ equals Σ_i ½ (m_i v_ciᵀ v_ci + ω_iᵀ I_ci ω_i), the Jacobians built from the
   joint axes and link frames of the forward kinematics alone;
@@ -202,7 +202,7 @@ def test_the_base_matters_without_rotating_gravity(load):
        st.floats(-5, 5), st.floats(-5, 5))
 @settings(max_examples=examples())
 def test_course_worked_example(t1, d2, w1, v2, a1, a2):
-    """COURSE.md §4: M = diag(m1 L1² + m2 d2², m2), C = (2 m2 d2 θ̇1 ḋ2, −m2 d2 θ̇1²), G = 0."""
+    """docs/course.md §4: M = diag(m1 L1² + m2 d2², m2), C = (2 m2 d2 θ̇1 ḋ2, −m2 d2 θ̇1²), G = 0."""
     robot = lagdyn.load("course_rp")
     p = robot.parameters
     m1, L1, m2 = p["m1"], p["L1"], p["m2"]
@@ -226,7 +226,7 @@ def test_course_worked_example(t1, d2, w1, v2, a1, a2):
 @given(st.floats(-np.pi, np.pi), st.floats(-10, 10), st.floats(-10, 10))
 @settings(max_examples=examples())
 def test_one_link_warm_up(theta, w, a):
-    """COURSE.md §1: τ = M L² θ̈ + M g L cos θ (C = 0 for a single link)."""
+    """docs/course.md §1: τ = M L² θ̈ + M g L cos θ (C = 0 for a single link)."""
     robot = lagdyn.load("pendulum")
     M, L = robot.parameters["M"], robot.parameters["L"]
     q, qd, qdd = np.array([theta]), np.array([w]), np.array([a])

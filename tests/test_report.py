@@ -171,7 +171,7 @@ def test_the_model_as_read_and_the_engines_used(default_run):
     data = read(default_run[0] / "course_rp")
     model = data["model"]
     assert [j["type"] for j in model["joints"]] == ["revolute", "prismatic"]
-    assert [l["mass"] for l in model["links"]] == [2.0, 1.5]                 # m1, m2 of COURSE.md §4
+    assert [l["mass"] for l in model["links"]] == [2.0, 1.5]                 # m1, m2 of docs/course.md §4
     assert model["links"][0]["com"] == [0.0, 0.0, 0.5]                       # L1
     assert data["engines"]["pinocchio"]["source"].startswith("URDF exported by lagdyn.export.to_urdf")
     assert data["engines"]["mujoco"]["source"].startswith("MJCF exported by lagdyn.export.to_mjcf")
@@ -202,7 +202,7 @@ def test_worst_case_is_where_the_error_is(default_run):
 
 
 def test_course_example_matches_the_closed_form(default_run):
-    """COURSE.md §4: M = [[m1 L1² + m2 d2², 0], [0, m2]], G = 0, at the states the report names."""
+    """docs/course.md §4: M = [[m1 L1² + m2 d2², 0], [0, m2]], G = 0, at the states the report names."""
     data = read(default_run[0] / "course_rp")
     m1, L1, m2 = 2.0, 0.5, 1.5
     for route in (data["quantities"], data["routes"]["lagrange_euler"]["quantities"]):

@@ -57,7 +57,7 @@ def test_one_step_of_each_integrator():
     q, qd, tau, h = np.array([0.3, -0.4]), np.array([1.0, 0.5]), np.array([2.0, -1.0]), 0.01
     f = lambda q, qd: robot.forward_dynamics(q, qd, tau)
     a = f(q, qd)
-    s = simulate(robot, q, qd, tau, h, h, "euler")            # COURSE.md §6
+    s = simulate(robot, q, qd, tau, h, h, "euler")            # docs/course.md §6
     np.testing.assert_allclose(s.qd[1], qd + a * h, rtol=1e-15)
     np.testing.assert_allclose(s.q[1], q + qd * h + 0.5 * a * h * h, rtol=1e-15)
     s = simulate(robot, q, qd, tau, h, h, "semi_implicit")

@@ -77,7 +77,7 @@ def is_zero(expr) -> bool:
     return sp.simplify(sp.Matrix(expr)) == sp.zeros(*sp.Matrix(expr).shape)
 
 
-# -- the course's worked example (COURSE.md §4), equal as SymPy expressions ---------------------
+# -- the course's worked example (docs/course.md §4), equal as SymPy expressions ---------------------
 
 def test_course_example_is_the_slides_result():
     m = model("course_rp")
@@ -129,7 +129,7 @@ def test_kept_parameters_are_symbols_and_the_others_exact_numbers():
 
 
 def test_pendulum_warm_up_with_gravity_kept():
-    """COURSE.md §1: τ = M L² θ̈ + M g L cos θ."""
+    """docs/course.md §1: τ = M L² θ̈ + M g L cos θ."""
     m = model("pendulum", keep=("M", "L", "g"))
     (theta,), (theta_ddot,) = m.q, m.qdd
     M, L, g = (m.params[k] for k in ("M", "L", "g"))

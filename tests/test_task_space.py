@@ -1,4 +1,4 @@
-"""lagdyn.task_space: J, J̇ q̇, M_x, C_x, G_x (COURSE.md §5) against finite differences, the
+"""lagdyn.task_space: J, J̇ q̇, M_x, C_x, G_x (docs/course.md §5) against finite differences, the
 course's closed forms, the task-space equation itself and quantities built from Pinocchio."""
 from __future__ import annotations
 
