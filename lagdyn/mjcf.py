@@ -62,7 +62,7 @@ UNSUPPORTED_IN_BODY = ("composite", "flexcomp", "replicate", "attach", "plugin")
 def load_mjcf(path) -> Robot:
     """A fixed-base arm from an MJCF file (kind "mjcf", source the file)."""
     with np.errstate(over="ignore", invalid="ignore"):    # an overflow is refused, by name, below
-        return _Reader(Path(path)).robot()
+        return _MjcfReader(Path(path)).robot()
 
 
 # -- numbers and rotations ------------------------------------------------------------------
@@ -93,7 +93,7 @@ def _transform(R=None, p=None) -> np.ndarray:
     return T
 
 
-class _Reader:
+class _MjcfReader:
     def __init__(self, path: Path):
         self.main = path
         self.files_read: list[Path] = []

@@ -8,7 +8,7 @@ This is the one reader of robot files. `parse_content` checks a parsed file and 
 number is a one-node tree) next to its floating-point value, angles flagged by the file's unit.
 Both models are built from it: `build_robot` makes the numeric `Robot` (floats), and
 `lagdyn.closed_form.exact` the exact SymPy model (rationals, π, symbols). A new field is read
-in `parse_content` (`_Reader`) into the content, and used by the two builders.
+in `parse_content` (`_RobotFileReader`) into the content, and used by the two builders.
 
 Hostile files are refused in one line, never with a traceback or a hang (robots/README.md,
 *Limits*): the file's size, the YAML nesting depth, the size of the document once aliases are
@@ -250,10 +250,10 @@ def read_content(path) -> RobotFileContent:
 
 def parse_content(data, file: str = "<robot>") -> RobotFileContent:
     """The checked content of a robot file (parsed YAML): RobotFileError on any mistake."""
-    return _Reader(file).content(data)
+    return _RobotFileReader(file).content(data)
 
 
-class _Reader:
+class _RobotFileReader:
     def __init__(self, file: str):
         self.file = file
         self.names: dict[str, float] = {}
@@ -435,7 +435,7 @@ def floats(values) -> np.ndarray:
 def build_robot(content: RobotFileContent) -> Robot:
     """The numeric Robot of a robot file's content (floats, SI, radians)."""
     unit = math.pi / 180 if content.degrees else 1.0
-    fail = _Reader(content.file).fail
+    fail = _RobotFileReader(content.file).fail
     g = floats(content.gravity)
     base = tf.pose(floats(content.base_xyz), floats(content.base_rpy) * unit)
     joints, links, warnings = [], [], []

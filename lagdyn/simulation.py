@@ -22,6 +22,7 @@ from typing import Callable, Iterator
 import numpy as np
 
 from . import states
+from .com import potential_energy
 from .model import Robot
 
 INTEGRATORS = ("euler", "semi_implicit", "rk4")
@@ -53,12 +54,7 @@ def energy(robot: Robot, q, qd):
     q, qd = np.asarray(q, float), np.asarray(qd, float)
     M = robot.mass_matrix(q)
     K = 0.5 * np.einsum("...i,...ij,...j->...", qd, M, qd)
-    A0 = robot.forward_kinematics(q)
-    m = np.array([link.mass for link in robot.links])
-    com = np.array([np.append(link.com, 1.0) for link in robot.links])
-    r = np.einsum("...kxy,ky->...kx", A0[..., :3, :], com)        # ⁰r_ci
-    U = -np.einsum("k,...kx,x->...", m, r, np.asarray(robot.g, float))
-    return K, U
+    return K, potential_energy(robot, q)
 
 
 def step(f: Callable, t: float, q, qd, dt: float, integrator: str):

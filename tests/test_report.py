@@ -23,7 +23,7 @@ from reference.engines import engines_for
 from lagdyn.cli import COMMANDS, run as cli_run
 from lagdyn.export import MJCF_MIN_INERTIA
 from reference.cli import ENGINE_COMMANDS
-from reference.report import render, schema, validate, write, write_atomic
+from reference.report import render, schema, validate, write, write_folder
 from reference.report import plots as plots_module
 from reference.report import render_html as render_html_module
 from reference.report.run import build
@@ -382,7 +382,7 @@ def test_a_failing_renderer_leaves_the_previous_report_intact(previous, tmp_path
                                                               module, function, error):
     report, files = previous
     folder = tmp_path / "course_rp"
-    write_atomic(folder, files)
+    write_folder(folder, files)
 
     def crash(*a, **k):
         raise error
@@ -397,7 +397,7 @@ def test_an_interrupted_write_leaves_no_half_written_file(previous, tmp_path, mo
     """Interrupted between moving the files into place: each file is either the old one or the
     new one, complete."""
     folder = tmp_path / "course_rp"
-    write_atomic(folder, previous[1])
+    write_folder(folder, previous[1])
     new_report = build(lagdyn.load("course_rp"), samples=6, seed=4)
     formats = ("json", "md")
     new = render(new_report, formats)

@@ -114,7 +114,7 @@ def load_assignment(path) -> Assignment:
 
 
 def from_dict(data, file: str) -> Assignment:
-    r = _Reader(file)
+    r = _AssignmentReader(file)
     if not isinstance(data, dict):
         r.fail("", f"expected a mapping of settings, got {type(data).__name__}")
     r.fields(data, TOP_FIELDS, "")
@@ -185,7 +185,7 @@ def from_dict(data, file: str) -> Assignment:
     return a
 
 
-class _Reader:
+class _AssignmentReader:
     def __init__(self, file):
         self.file = file
 

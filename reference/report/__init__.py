@@ -17,7 +17,7 @@ from .run import DEFAULT_TOLERANCE, QUANTITIES, RobotReport, build
 
 FORMATS = ("md", "html", "json")
 __all__ = ["DEFAULT_TOLERANCE", "FORMATS", "QUANTITIES", "RobotReport", "build", "render", "schema",
-           "validate", "write", "write_atomic", "write_file"]
+           "validate", "write", "write_folder", "write_file"]
 
 
 @lru_cache(maxsize=1)
@@ -55,10 +55,10 @@ def render(report: RobotReport, formats=FORMATS) -> dict[str, bytes]:
 
 def write(report: RobotReport, folder, formats=FORMATS) -> list[Path]:
     """Render and write the report's files into `folder`; returns their paths."""
-    return write_atomic(Path(folder), render(report, formats))
+    return write_folder(Path(folder), render(report, formats))
 
 
-def write_atomic(folder: Path, files: dict[str, bytes]) -> list[Path]:
+def write_folder(folder: Path, files: dict[str, bytes]) -> list[Path]:
     """Write every file into a temporary folder beside `folder`, then move each into place with
     os.replace (atomic on one file system): an interruption leaves each file either as it was
     or complete, never half-written."""
