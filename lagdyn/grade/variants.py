@@ -49,7 +49,7 @@ class Variant:
     cent: float = 1.0                 # a_cent
     cross: float = 1.0                # a_cross
     grav: float = 1.0                 # s_g
-    step: str = "course"              # Euler update: course | semi_implicit | explicit
+    step: str = "course"              # Euler update: course | semi_implicit | no_half_term
 
 
 def robot_base(robot: Robot, name="reference", codes=(), label="the robot's model") -> Base:
@@ -241,7 +241,7 @@ def variants(robot: Robot, data: dict | None = None) -> list[Variant]:
     out += [Variant(ref, ("integration_step",), "q(t+Δt) = q + q̇(t+Δt) Δt (semi-implicit Euler)",
                     step="semi_implicit"),
             Variant(ref, ("integration_step",), "q(t+Δt) = q + q̇ Δt without the ½ q̈ Δt² term",
-                    step="explicit")]
+                    step="no_half_term")]
     return out
 
 
@@ -293,7 +293,7 @@ class Evaluator:
             qd_next = qd + qdd * dt
             if v.step == "semi_implicit":
                 q_next = q + qd_next * dt
-            elif v.step == "explicit":
+            elif v.step == "no_half_term":          # q + q̇ Δt: the ½ q̈ Δt² term left out
                 q_next = q + qd * dt
             else:
                 q_next = q + qd * dt + 0.5 * qdd * dt**2
