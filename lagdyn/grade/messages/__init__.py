@@ -111,7 +111,7 @@ def variant_label(v, robot, language: str | None = None) -> str:
                 pieces.append(say("variant.gravity_flipped_value", value=f"{-v.grav * g:g}"))
         if v.step != "course":
             pieces.append(say({"semi_implicit": "variant.semi_implicit",
-                               "explicit": "variant.no_half_step"}[v.step]))
+                               "no_half_term": "variant.no_half_step"}[v.step]))
         if len(pieces) == 2 and v.step == "course":
             return say("variant.both", coriolis=pieces[0], gravity=pieces[1])
         return pieces[0] if len(pieces) == 1 else v.label
