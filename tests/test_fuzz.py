@@ -288,6 +288,19 @@ def mutate_yaml(data, draw) -> str:
     return text
 
 
+def load_mutated_batch(data, sources, mutate, folder, suffix):
+    """BATCH files, each a mutation of one of `sources` (name -> parsed source), loaded in one
+    limited child: each loads or is refused in one line."""
+    files, labels = [], []
+    for k in range(BATCH):
+        name = data.draw(st.sampled_from(sorted(sources)))
+        path = folder / f"{k}_{name}{suffix}"
+        path.write_text(mutate(sources[name], data.draw), encoding="utf-8")
+        files.append(str(path))
+        labels.append(f"mutated {name}{suffix}")
+    check(files, run_child(files, "load", CHILD_MEMORY, 120 + FILE_SECONDS * BATCH // 4), labels)
+
+
 @pytest.fixture(scope="module")
 def yaml_sources():
     return {p.name: yaml.safe_load(p.read_text(encoding="utf-8")) for p in YAML_FILES}
@@ -298,15 +311,7 @@ def yaml_sources():
                                  HealthCheck.data_too_large])
 @given(data=st.data())
 def test_mutated_robot_files_load_or_are_refused_in_one_line(data, yaml_sources, tmp_path_factory):
-    folder = tmp_path_factory.mktemp("yaml")
-    files, labels = [], []
-    for k in range(BATCH):
-        name = data.draw(st.sampled_from(sorted(yaml_sources)))
-        path = folder / f"{k}_{name}"
-        path.write_text(mutate_yaml(yaml_sources[name], data.draw), encoding="utf-8")
-        files.append(str(path))
-        labels.append(f"mutated {name}")
-    check(files, run_child(files, "load", CHILD_MEMORY, 120 + FILE_SECONDS * BATCH // 4), labels)
+    load_mutated_batch(data, yaml_sources, mutate_yaml, tmp_path_factory.mktemp("yaml"), "")
 
 
 # -- URDF mutations ---------------------------------------------------------------------------
@@ -391,15 +396,7 @@ def urdf_sources():
                                  HealthCheck.data_too_large])
 @given(data=st.data())
 def test_mutated_urdfs_load_or_are_refused_in_one_line(data, urdf_sources, tmp_path_factory):
-    folder = tmp_path_factory.mktemp("urdf")
-    files, labels = [], []
-    for k in range(BATCH):
-        name = data.draw(st.sampled_from(sorted(urdf_sources)))
-        path = folder / f"{k}_{name}.urdf"
-        path.write_text(mutate_urdf(urdf_sources[name], data.draw), encoding="utf-8")
-        files.append(str(path))
-        labels.append(f"mutated {name}.urdf")
-    check(files, run_child(files, "load", CHILD_MEMORY, 120 + FILE_SECONDS * BATCH // 4), labels)
+    load_mutated_batch(data, urdf_sources, mutate_urdf, tmp_path_factory.mktemp("urdf"), ".urdf")
 
 
 # -- the command line on mutated files ----------------------------------------------------------

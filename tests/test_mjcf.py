@@ -282,6 +282,17 @@ def _mujoco_body(xml_body, compiler="", geom_default=""):
     return text, mujoco.MjModel.from_xml_string(text)
 
 
+def assert_is_mujocos_body(link, m, body=1):
+    """lagdyn's link equals MuJoCo's compiled body `body`: mass, COM and inertia in the world."""
+    d = mujoco.MjData(m)
+    mujoco.mj_kinematics(m, d)
+    assert link.mass == pytest.approx(m.body_mass[body], rel=1e-14)
+    np.testing.assert_allclose(link.com, d.xipos[body], rtol=0, atol=1e-16)
+    R = d.ximat[body].reshape(3, 3)
+    np.testing.assert_allclose(link.inertia, R @ np.diag(m.body_inertia[body]) @ R.T, rtol=0,
+                               atol=1e-14 * np.abs(link.inertia).max())
+
+
 def _lagdyn(text, tmp_path):
     p = tmp_path / "m.xml"
     p.write_text(text)
@@ -325,13 +336,7 @@ def test_geom_inertia_like_mujoco(geom, mass, diag, tmp_path):
         assert link.mass == pytest.approx(mass, rel=1e-14)
     if diag is not None:
         np.testing.assert_allclose(np.diag(link.inertia), diag, rtol=1e-14)
-    d = mujoco.MjData(m)
-    mujoco.mj_kinematics(m, d)
-    assert link.mass == pytest.approx(m.body_mass[1], rel=1e-14)
-    np.testing.assert_allclose(link.com, d.xipos[1], rtol=0, atol=1e-16)
-    R = d.ximat[1].reshape(3, 3)
-    np.testing.assert_allclose(link.inertia, R @ np.diag(m.body_inertia[1]) @ R.T, rtol=0,
-                               atol=1e-14 * np.abs(link.inertia).max())
+    assert_is_mujocos_body(link, m)
 
 
 @pytest.mark.parametrize("compiler, body", [
@@ -352,13 +357,7 @@ def test_inertia_sources_like_mujoco(compiler, body, tmp_path):
     text = f"<mujoco><compiler {compiler}/>{defaults}<worldbody>{body}</worldbody></mujoco>"
     link = _lagdyn(text, tmp_path).links[0]
     m = mujoco.MjModel.from_xml_string(text.replace(body, mesh_free))      # MuJoCo needs the mesh file
-    d = mujoco.MjData(m)
-    mujoco.mj_kinematics(m, d)
-    assert link.mass == pytest.approx(m.body_mass[1], rel=1e-14)
-    np.testing.assert_allclose(link.com, d.xipos[1], rtol=0, atol=1e-16)
-    R = d.ximat[1].reshape(3, 3)
-    np.testing.assert_allclose(link.inertia, R @ np.diag(m.body_inertia[1]) @ R.T, rtol=0,
-                               atol=1e-14 * np.abs(link.inertia).max())
+    assert_is_mujocos_body(link, m)
 
 
 def test_capsule_has_hemispherical_caps(tmp_path):

@@ -49,10 +49,8 @@ def render(c: Comparison, formats=FORMATS) -> dict[str, bytes]:
 
 
 def write(c: Comparison, folder, formats=FORMATS) -> list[Path]:
-    """Render, then write each file atomically into `folder` (lagdyn.files.write_atomic)."""
-    from lagdyn.files import write_atomic
-    files = render(c, formats)
-    folder = Path(folder)
-    folder.mkdir(parents=True, exist_ok=True)
-    return [write_atomic(folder / name, content) for name, content in files.items()]
+    """Render, then write the files into `folder` as `lagdyn report` does
+    (reference.report.write_folder: each file as it was or complete, never half-written)."""
+    from reference.report import write_folder
+    return write_folder(Path(folder), render(c, formats))
 
