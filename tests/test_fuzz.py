@@ -288,6 +288,12 @@ def mutate_yaml(data, draw) -> str:
     return text
 
 
+# BATCHES examples of BATCH files each (a child process per example, not per file)
+BATCH_SETTINGS = settings(max_examples=BATCHES, deadline=None, derandomize=not THOROUGH,
+                          suppress_health_check=[HealthCheck.function_scoped_fixture,
+                                                 HealthCheck.too_slow, HealthCheck.data_too_large])
+
+
 def load_mutated_batch(data, sources, mutate, folder, suffix):
     """BATCH files, each a mutation of one of `sources` (name -> parsed source), loaded in one
     limited child: each loads or is refused in one line."""
@@ -306,9 +312,7 @@ def yaml_sources():
     return {p.name: yaml.safe_load(p.read_text(encoding="utf-8")) for p in YAML_FILES}
 
 
-@settings(max_examples=BATCHES, deadline=None, derandomize=not THOROUGH,
-          suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow,
-                                 HealthCheck.data_too_large])
+@BATCH_SETTINGS
 @given(data=st.data())
 def test_mutated_robot_files_load_or_are_refused_in_one_line(data, yaml_sources, tmp_path_factory):
     load_mutated_batch(data, yaml_sources, mutate_yaml, tmp_path_factory.mktemp("yaml"), "")
@@ -391,9 +395,7 @@ def urdf_sources():
             if arms[name].exists()}
 
 
-@settings(max_examples=BATCHES, deadline=None, derandomize=not THOROUGH,
-          suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow,
-                                 HealthCheck.data_too_large])
+@BATCH_SETTINGS
 @given(data=st.data())
 def test_mutated_urdfs_load_or_are_refused_in_one_line(data, urdf_sources, tmp_path_factory):
     load_mutated_batch(data, urdf_sources, mutate_urdf, tmp_path_factory.mktemp("urdf"), ".urdf")
