@@ -88,12 +88,15 @@ def build(robot) -> np.ndarray:
 
 
 class Compiled:
-    """What the kernels read of one robot: its size and its constants."""
-    __slots__ = ("n", "pack")
+    """What the kernels read of one robot: its size and result shapes, its constants,
+    and the work array they compute in (kernels.work), so that a call allocates nothing."""
+    __slots__ = ("n", "one", "row", "square", "pack", "work")
 
     def __init__(self, robot):
-        self.n = robot.dof
+        n = self.n = robot.dof
+        self.one, self.row, self.square = (n,), (1, n), (n, n)     # shapes of one state's results
         self.pack = build(robot)
+        self.work = K.work(robot.dof)
 
 
 def of(robot) -> Compiled:

@@ -26,44 +26,43 @@ import numpy as np
 from . import arrays, kernels as K, states
 
 _F64 = np.dtype(np.float64)
-
-
-def _ready(x, n) -> bool:
-    """x needs no conversion: a C-contiguous, writable float64 array of shape (n,) or (B, n)."""
-    if type(x) is not np.ndarray or x.dtype is not _F64 or x.ndim > 2 or x.shape[-1] != n:
-        return False
-    f = x.flags                                    # one flags object, not one per test
-    return f.c_contiguous and f.writeable
+_KEY = arrays.CACHE_KEY
 
 
 def _one(robot, x, what):
-    """(compiled robot, x as (B, n), single) for one state argument: the per-call fast path."""
-    c = robot.__dict__.get(arrays.CACHE_KEY) or arrays.of(robot)
-    n = c.n
-    if not _ready(x, n):
-        x = states.as_array(x, n, what, robot.name)
-    if x.ndim == 1:
-        return c, x.reshape(1, n), True
-    return c, x, False
+    """(compiled robot, x) for one state argument: x of shape (n,) or (B, n).
+
+    The per-call path: a C-contiguous, writable float64 array is used as it is (numba compiles
+    one signature for such arrays); anything else goes through lagdyn.states, which converts
+    it or raises one ValueError."""
+    c = robot.__dict__.get(_KEY) or arrays.of(robot)
+    if type(x) is np.ndarray and x.dtype is _F64:
+        f = x.flags
+        if f.c_contiguous and f.writeable and (x.shape == c.one or x.ndim == 2 and x.shape[1] == c.n):
+            return c, x
+    return c, states.as_array(x, c.n, what, robot.name)
 
 
 def _many(robot, names, values):
-    """(compiled robot, [arrays as (B, n)], single) for several state arguments, broadcast."""
-    c = robot.__dict__.get(arrays.CACHE_KEY) or arrays.of(robot)
-    n = c.n
+    """(compiled robot, arrays, single) for several state arguments: each (n,) when single,
+    else (B, n), broadcast to one B."""
+    c = robot.__dict__.get(_KEY) or arrays.of(robot)
     x0 = values[0]
-    ready = True
-    for x in values:
-        if not (_ready(x, n) and x.shape == x0.shape):
-            ready = False
-            break
-    if ready:                                          # the common case: nothing to convert
-        if x0.ndim == 1:
-            return c, [x.reshape(1, n) for x in values], True
-        return c, values, False
-    else:
-        xs = [states.as_array(v, n, k, robot.name) for k, v in zip(names, values)]
-    single = all(x.ndim == 1 for x in xs)
+    if type(x0) is np.ndarray and x0.dtype is _F64:       # the common case: nothing to convert
+        s = x0.shape
+        if s == c.one or len(s) == 2 and s[1] == c.n:
+            for x in values:
+                if type(x) is not np.ndarray or x.dtype is not _F64 or x.shape != s:
+                    break
+                f = x.flags
+                if not (f.c_contiguous and f.writeable):
+                    break
+            else:
+                return c, values, len(s) == 1
+    n = c.n
+    xs = [states.as_array(v, n, k, robot.name) for k, v in zip(names, values)]
+    if all(x.ndim == 1 for x in xs):
+        return c, xs, True
     xs = [x.reshape(-1, n) for x in xs]
     B = xs[0].shape[0]
     if any(x.shape[0] != B for x in xs):
@@ -73,46 +72,63 @@ def _many(robot, names, values):
         except ValueError:
             raise ValueError(f"{robot.name}: batches of different sizes "
                              + ", ".join(f"{k} {np.shape(v)}" for k, v in zip(names, values))) from None
-    return c, xs, single
+    return c, xs, False
 
 
-def _bad(robot, **named):
-    return states.not_finite(robot.name, named)
+def _bad(robot, names, values):
+    return states.not_finite(robot.name, dict(zip(names, values)))
 
 
 # -- the API ------------------------------------------------------------------------------
 _NO_MAT = np.empty((0, 0, 0))
 _NO_VEC = np.empty((0, 0, 0))
+_evaluate, _evaluate_q, _evaluate_qqq = K.evaluate, K.evaluate_q, K.evaluate_qqq
 
 
-def _run(robot, flags, c, x, xd, xdd, mat, vec, names):
-    if not K.evaluate(flags, x, xd, xdd, c.pack, mat, vec):
-        raise _bad(robot, **dict(zip(names, (x, xd, xdd))))
+def _of_q(c, robot, flags, q, shape):
+    """The quantity of q alone named by `flags`, `shape` per state: one state through
+    kernels.evaluate_q (fewer arguments to pass), a batch through kernels.evaluate."""
+    if type(q) is np.ndarray and q.dtype is _F64 and q.shape == c.one:     # one state, as given
+        f = q.flags
+        if f.c_contiguous and f.writeable:
+            out = np.empty(shape)
+            if _evaluate_q(flags, q, c.pack, c.work, out):
+                return out
+            raise _bad(robot, _Q, (q,))
+    c, x = _one(robot, q, "q")
+    if x.ndim == 1:
+        out = np.empty(shape)
+        if not _evaluate_q(flags, x, c.pack, c.work, out):
+            raise _bad(robot, _Q, (x,))
+        return out
+    if flags == K.GRAVITY:                       # vec (1, B, n)
+        out = np.empty((1, x.shape[0], c.n))
+        ok = _evaluate(flags, x, x, x, c.pack, c.work, _NO_MAT, out)
+    else:
+        out = np.empty((x.shape[0],) + shape)
+        ok = _evaluate(flags, x, x, x, c.pack, c.work, out, _NO_VEC)
+    if not ok:
+        raise _bad(robot, _Q, (x,))
+    return out
 
 
 def link_poses(robot, q):
-    """⁰A_i for every link: (n, 4, 4) or (B, n, 4, 4)."""
-    c, q2, single = _one(robot, q, "q")
-    A = np.empty((q2.shape[0], c.n, 16))
-    _run(robot, K.POSES, c, q2, q2, q2, A, _NO_VEC, _Q)
-    A = A.reshape(-1, c.n, 4, 4)
-    return A[0] if single else A
+    """⁰A_i for every link: (n, 4, 4), or (B, n, 4, 4) for q of shape (B, n)."""
+    c = robot.__dict__.get(_KEY) or arrays.of(robot)
+    A = _of_q(c, robot, K.POSES, q, (c.n, 16))
+    return A.reshape(A.shape[:-2] + (c.n, 4, 4))
 
 
 def mass_matrix(robot, q):
-    """M(q): m_ij = Σ_k Tr(U_kj J_k U_kiᵀ) = Tr(Q̄_j J̃_i Q̄_iᵀ)."""
-    c, q2, single = _one(robot, q, "q")
-    M = np.empty((q2.shape[0], c.n, c.n))
-    _run(robot, K.MASS, c, q2, q2, q2, M, _NO_VEC, _Q)
-    return M[0] if single else M
+    """M(q), (n, n) or (B, n, n): m_ij = Σ_k Tr(U_kj J_k U_kiᵀ) = Tr(Q̄_j J̃_i Q̄_iᵀ)."""
+    c = robot.__dict__.get(_KEY) or arrays.of(robot)
+    return _of_q(c, robot, K.MASS, q, c.square)
 
 
 def gravity(robot, q):
-    """G(q): G_i = Σ_j −m_j g U_ji ʲr_j = −g · Q̄_i J̃_i e₄."""
-    c, q2, single = _one(robot, q, "q")
-    G = np.empty((1, q2.shape[0], c.n))
-    _run(robot, K.GRAVITY, c, q2, q2, q2, _NO_MAT, G, _Q)
-    return G[0, 0] if single else G[0]
+    """G(q) = ∂U/∂q, (n,) or (B, n): G_i = Σ_j −m_j g U_ji ʲr_j = −g · Q̄_i J̃_i e₄."""
+    c = robot.__dict__.get(_KEY) or arrays.of(robot)
+    return _of_q(c, robot, K.GRAVITY, q, c.row)[0]      # (1, n) or (1, B, n)
 
 
 _Q, _QQD, _QQDQDD, _QQDTAU = ("q",), ("q", "qd"), ("q", "qd", "qdd"), ("q", "qd", "tau")
@@ -122,21 +138,27 @@ def _vector(robot, flags, names, values):
     c, xs, single = _many(robot, names, values)
     q2, qd2 = xs[0], xs[1]
     third = xs[2] if len(xs) > 2 else qd2
+    if single:                                   # one state: kernels.evaluate_qqq
+        out = np.empty((1, c.n))
+        if not _evaluate_qqq(flags, q2, qd2, third, c.pack, c.work, out):
+            raise _bad(robot, names, xs)
+        return out[0]
     out = np.empty((1,) + q2.shape)
-    _run(robot, flags, c, q2, qd2, third, _NO_MAT, out, names)
-    return out[0, 0] if single else out[0]
+    if not _evaluate(flags, q2, qd2, third, c.pack, c.work, _NO_MAT, out):
+        raise _bad(robot, names, xs)
+    return out[0]
 
 
 _TAU = K.FORCES | K.WITH_ACCELERATION | K.WITH_GRAVITY
 
 
 def coriolis(robot, q, qd):
-    """C(q, q̇) = Σ_k Σ_m h_ikm q̇_k q̇_m."""
+    """C(q, q̇) = Σ_k Σ_m h_ikm q̇_k q̇_m, the Coriolis and centrifugal vector, (n,) or (B, n)."""
     return _vector(robot, K.FORCES, _QQD, (q, qd))
 
 
 def inverse_dynamics(robot, q, qd, qdd):
-    """τ = M(q) q̈ + C(q, q̇) + G(q), in one pass."""
+    """τ = M(q) q̈ + C(q, q̇) + G(q), (n,) or (B, n), in one pass."""
     return _vector(robot, _TAU, _QQDQDD, (q, qd, qdd))
 
 
@@ -148,15 +170,22 @@ def forward_dynamics(robot, q, qd, tau):
 def mcg(robot, q, qd):
     """(M, C, G) from one kinematics pass."""
     c, (q2, qd2), single = _many(robot, _QQD, (q, qd))
+    if single:
+        q2, qd2 = q2[None], qd2[None]
     M = np.empty((q2.shape[0], c.n, c.n))
     v = np.empty((2,) + q2.shape)
-    _run(robot, K.MASS | K.FORCES | K.GRAVITY, c, q2, qd2, qd2, M, v, _QQD)
+    if not _evaluate(K.MASS | K.FORCES | K.GRAVITY, q2, qd2, qd2, c.pack, c.work, M, v):
+        raise _bad(robot, _QQD, (q2, qd2))
     return (M[0], v[0, 0], v[1, 0]) if single else (M, v[0], v[1])
 
 
 def coriolis_matrix(robot, q, qd):
-    """C_ik = Σ_m h_ikm q̇_m (Christoffel form): C(q, q̇) q̇ = coriolis(q, q̇), Ṁ − 2C skew."""
+    """C_ik = Σ_m h_ikm q̇_m (Christoffel form), (n, n) or (B, n, n): C(q, q̇) q̇ = coriolis(q, q̇),
+    and Ṁ − 2C is skew-symmetric."""
     c, (q2, qd2), single = _many(robot, _QQD, (q, qd))
+    if single:
+        q2, qd2 = q2[None], qd2[None]
     C = np.empty((q2.shape[0], c.n, c.n))
-    _run(robot, K.CORIOLIS_MATRIX, c, q2, qd2, qd2, C, _NO_VEC, _QQD)
+    if not _evaluate(K.CORIOLIS_MATRIX, q2, qd2, qd2, c.pack, c.work, C, _NO_VEC):
+        raise _bad(robot, _QQD, (q2, qd2))
     return C[0] if single else C

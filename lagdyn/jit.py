@@ -22,6 +22,7 @@ _notes: list[str] = []
 _said = False
 _times: dict[str, float] = {}
 _stack: list[list] = []
+_saved: list = []
 
 
 def _writable(folder: Path) -> bool:
@@ -80,6 +81,9 @@ class _Listener(event.Listener):
                 announce()
                 print("lagdyn: compiling the numeric kernels (first run only; cached afterwards)…",
                       file=sys.stderr, flush=True)
+            if not _stack:
+                _saved[:] = [numba.config.OPT, numba.config.SLP_VECTORIZE]
+                _settings()
             _stack.append([d.py_func.__name__, time.perf_counter(), 0.0])
 
     def on_end(self, ev):
@@ -90,6 +94,8 @@ class _Listener(event.Listener):
             _times[name] = _times.get(name, 0.0) + spent - inner
             if _stack:
                 _stack[-1][2] += spent
+            else:
+                numba.config.OPT, numba.config.SLP_VECTORIZE = _saved
 
 
 def compile_times() -> dict[str, float]:
@@ -97,11 +103,16 @@ def compile_times() -> dict[str, float]:
     return dict(_times)
 
 
-def _choose_optimisation() -> None:
-    """LLVM at -O1 unless NUMBA_OPT says otherwise: on these kernels it compiled in about 3/4 of
-    the time of numba's default -O3 and ran no slower (measured by `lagdyn bench`; README)."""
+def _settings() -> None:
+    """LLVM settings while a lagdyn kernel compiles (other numba code in the process keeps its own):
+    -O1 unless NUMBA_OPT says otherwise (on these kernels it compiled in about 3/4 of the time of
+    numba's default -O3 and ran no slower, measured by `lagdyn bench`), and the SLP vectoriser on
+    (numba leaves it off): it is what joins the LANES samples of each statement into one vector
+    instruction (lagdyn.kernels)."""
     if "NUMBA_OPT" not in os.environ:
         numba.config.OPT = type(numba.config.OPT)(1)
+    if "NUMBA_SLP_VECTORIZE" not in os.environ:
+        numba.config.SLP_VECTORIZE = 1
 
 
 def kernel(f):
@@ -110,5 +121,4 @@ def kernel(f):
 
 
 _choose_cache()
-_choose_optimisation()
 event.register("numba:compile", _Listener())

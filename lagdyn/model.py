@@ -38,36 +38,16 @@ class Robot(Description):
         """The robot compiled for the kernels, built once on first use (like Pinocchio's Model)."""
         return arrays.of(self)
 
-    # -- kinematics ---------------------------------------------------------------
-    def forward_kinematics(self, q):
-        """^0A_i for every link i: (n, 4, 4), or (B, n, 4, 4) for q of shape (B, n)."""
-        return fast.link_poses(self, q)
-
-    # -- dynamics: τ = M(q) q̈ + C(q, q̇) + G(q) ---------------------------------------
-    def mass_matrix(self, q):
-        """M(q), (n, n), or (B, n, n) for q of shape (B, n)."""
-        return fast.mass_matrix(self, q)
-
-    def coriolis(self, q, qd):
-        """C(q, q̇) = Σ_k Σ_m h_ikm q̇_k q̇_m, the Coriolis and centrifugal vector."""
-        return fast.coriolis(self, q, qd)
-
-    def coriolis_matrix(self, q, qd):
-        """Christoffel-form matrix C_ik = Σ_m h_ikm q̇_m, so C(q,q̇) q̇ = coriolis(q, q̇)
-        and Ṁ − 2 C is skew-symmetric."""
-        return fast.coriolis_matrix(self, q, qd)
-
-    def gravity(self, q):
-        """G(q) = ∂U/∂q."""
-        return fast.gravity(self, q)
-
-    def inverse_dynamics(self, q, qd, qdd):
-        """τ = M(q) q̈ + C(q, q̇) + G(q)."""
-        return fast.inverse_dynamics(self, q, qd, qdd)
-
-    def forward_dynamics(self, q, qd, tau):
-        """q̈ = M(q)⁻¹ (τ − C(q, q̇) − G(q))."""
-        return fast.forward_dynamics(self, q, qd, tau)
+    # -- kinematics and dynamics: τ = M(q) q̈ + C(q, q̇) + G(q) ------------------------------
+    # The methods are lagdyn.fast's functions themselves (robot as the first argument): one
+    # Python call less on a path that costs about a microsecond.
+    forward_kinematics = fast.link_poses
+    mass_matrix = fast.mass_matrix
+    coriolis = fast.coriolis
+    coriolis_matrix = fast.coriolis_matrix
+    gravity = fast.gravity
+    inverse_dynamics = fast.inverse_dynamics
+    forward_dynamics = fast.forward_dynamics
 
     def task_space(self, q, qd, frame=None, rows=None):
         """Mx, Cx, Gx and J of the link `frame` (default: the last), docs/course.md §5."""
