@@ -23,13 +23,14 @@ import lagdyn
 from lagdyn import fast
 from lagdyn.robotfile import robot_from_dict
 
-from .engines import ENGINES, refusal
+from .engines import ENGINES, EngineError
 
 NATIVE = ("pinocchio_native", "mujoco_native")
 ROUTES = ("literal", "fast", "newton_euler", *ENGINES, *NATIVE)      # every registered engine
 API_SAMPLES = 1000      # samples for an engine timed through its Python API (one call a sample)
 PARTS = ("MCG", "M", "C", "G", "tau", "qdd", "Cmat")
 SWEEP = (1, 10, 100, 1000, 10000)
+SCALING_BATCH = 2000    # samples per chain in the scaling sweep, at most (fewer for large n)
 
 
 def _engine_calls(eng, q, qd, qdd, tau):
@@ -212,26 +213,34 @@ def native(route, robot, q, qd, qdd, tau, repeats=5, check=0):
 
 
 def measure(robot, batch=10000, repeats=5, routes=ROUTES, literal_samples=20, seed=0, skipped=None):
-    """{route: {part: median µs per sample}} for one robot. A native route that cannot run here
-    is left out, its one-line reason put in `skipped` (a dict) when given."""
+    """{route: {part: median µs per sample}} for one robot. A route that cannot run on it is left
+    out, its one-line reason put in `skipped` (a dict, route -> reason) when given: an engine
+    that refuses the robot (`reference.engines.refusal`: its kind, or no robot file for an
+    engine that reads the file itself) or cannot load it, a native route that cannot build here."""
     from . import engine
     from .native import NativeUnavailable
+    skipped = {} if skipped is None else skipped
     q, qd, qdd, tau = states(robot, batch, seed)
     calls = {k: v for k, v in _lagdyn_calls(robot, q, qd, qdd, tau, literal_samples).items() if k in routes}
     for name in ENGINES:
-        if name not in routes or refusal(name, robot):
+        if name not in routes:
+            continue
+        try:
+            eng = engine(name, robot)               # refuses first (registry), then loads
+        except EngineError as e:
+            skipped[name] = e.message
             continue
         if name in ("pinocchio", "mujoco"):          # their own calls, looped by hand
-            calls[name] = (_engine_calls(engine(name, robot), q, qd, qdd, tau), batch)
+            calls[name] = (_engine_calls(eng, q, qd, qdd, tau), batch)
         else:
             k = min(batch, API_SAMPLES)
-            calls[name] = (_api_calls(engine(name, robot), q[:k], qd[:k], qdd[:k], tau[:k]), k)
+            calls[name] = (_api_calls(eng, q[:k], qd[:k], qdd[:k], tau[:k]), k)
     for parts, _ in calls.values():            # warm up (numba compiles on the first call)
         for f in parts.values():
             f()
     times: dict = {r: {p: [] for p in parts} for r, (parts, _) in calls.items()}
     order = list(calls)
-    for rep in range(repeats):
+    for rep in range(repeats if order else 0):
         for r in order[rep % len(order):] + order[:rep % len(order)]:
             parts, count = calls[r]
             for p, f in parts.items():
@@ -244,8 +253,9 @@ def measure(robot, batch=10000, repeats=5, routes=ROUTES, literal_samples=20, se
             try:
                 out[route] = native(route, robot, q, qd, qdd, tau, repeats)[0]
             except NativeUnavailable as e:
-                if skipped is not None:
-                    skipped[route] = str(e)
+                skipped[route] = str(e)
+            except EngineError as e:                # the engine it drives cannot load the robot
+                skipped[route] = str(e)
     return out
 
 
@@ -292,7 +302,7 @@ def sweep(robot, sizes=SWEEP, parts=("M", "tau"), repeats=5, seed=0, native_time
                     calls[p]()
                 ts.append((time.perf_counter() - t) / (reps * B) * 1e6)
             cost[p][B] = float(np.median(ts))
-    peers = {"pinocchio": measure(robot, 2000, repeats, ("pinocchio",), seed=seed)["pinocchio"]}
+    peers = measure(robot, 2000, repeats, ("pinocchio",), seed=seed)     # empty: Pinocchio refused it
     if native_times:
         peers.update(native_times)
     even = {peer: {p: next((B for B in sizes if cost[p][B] <= per[p]), None) for p in parts if p in per}
@@ -316,11 +326,14 @@ def chain(n: int, seed: int = 0) -> lagdyn.Robot:
     return robot_from_dict({"name": f"chain{n}", "joints": joints}, f"<chain {n}>")
 
 
-def scaling(sizes=(2, 4, 8, 16, 32, 64), literal_sizes=(2, 3, 4, 6, 8, 12, 16), batch=2000, repeats=5,
-            routes=ROUTES, progress=None):
+def scaling(sizes=(2, 4, 8, 16, 32, 64), literal_sizes=(2, 3, 4, 6, 8, 12, 16), batch=SCALING_BATCH, repeats=5,
+            routes=ROUTES, progress=None, skipped=None):
     """Cost of M+C+G vs n on synthetic chains, and the exponent of each route: the slope of
-    log(cost) against log(n) over the larger half of the sizes it was measured on."""
+    log(cost) against log(n) over the larger half of the sizes it was measured on. A route that
+    cannot run on a chain is left out of both (rtb: a chain is built in memory, and rtb reads the
+    robot file itself), its reason on the first chain it skipped put in `skipped` when given."""
     costs: dict = {r: {} for r in routes}
+    skipped = {} if skipped is None else skipped
     for n in sorted(set(sizes) | set(literal_sizes)):
         rs = [r for r in routes if n in (literal_sizes if r == "literal" else sizes)]
         if not rs:
@@ -328,11 +341,15 @@ def scaling(sizes=(2, 4, 8, 16, 32, 64), literal_sizes=(2, 3, 4, 6, 8, 12, 16), 
         # at most ~8 MB of M per call: beyond that a fresh output array costs page faults that
         # swamp the arithmetic being compared
         B = max(50, min(batch, 1_000_000 // (n * n)))
-        res = measure(chain(n), batch=B, repeats=repeats, routes=rs, literal_samples=3)
+        why: dict = {}
+        res = measure(chain(n), batch=B, repeats=repeats, routes=rs, literal_samples=3, skipped=why)
         for r, parts in res.items():
             costs[r][n] = parts["MCG"]
+        for r, reason in why.items():
+            skipped.setdefault(r, reason)
         if progress:
             progress(n)
+    costs = {r: by_n for r, by_n in costs.items() if by_n}
     exponents = {}
     for r, by_n in costs.items():
         ns = sorted(by_n)

@@ -11,13 +11,21 @@ from rich.table import Table
 
 import lagdyn
 from lagdyn.commands import subset_of, whole_number
+from lagdyn.errors import UsageError
 from lagdyn.files import write_atomic
 from reference import bench
+from reference.engines import EngineError
 
 DEFAULT_ROBOTS = ("panda", "ur5", "course_rp")
 
 
-EXAMPLES = """examples:
+EXAMPLES = """A route that cannot run on a robot is not a row of its table: a line below the table
+names it and says why (an engine that does not take the robot's kind: rtb and a URDF robot;
+rtb and the synthetic chains of the scaling sweep, built in memory with no robot file for rtb
+to read), a line after the last robot for a native route that cannot build (no compiler); in
+--json, under the robot's "skipped", under "scaling_skipped" and under "native_skipped".
+
+examples:
   lagdyn bench                                panda, ur5 and course_rp (the default robots), every route
   lagdyn bench panda --routes fast,pinocchio,pinocchio_native --no-scaling
   lagdyn bench panda ur5 baxter --json bench.json"""
@@ -27,9 +35,10 @@ def add_arguments(p):
     p.add_argument("robots", nargs="*", metavar="ROBOT",
                    help=f"robot files or names (default: {' '.join(DEFAULT_ROBOTS)})")
     p.add_argument("--batch", type=whole_number(1), default=10000,
-                   help="samples per measurement (default 10000)")
+                   help="samples per measurement (default 10000; at most "
+                        f"{bench.SCALING_BATCH} on the chains of the scaling sweep)")
     p.add_argument("--repeats", type=whole_number(1), default=5,
-                   help="interleaved repeats; the median is kept")
+                   help="interleaved repeats; the median is kept (default 5)")
     p.add_argument("--literal-samples", type=whole_number(1), default=20,
                    help="samples for the literal L1–L10 route, which costs O(n⁴) in Python")
     p.add_argument("--routes", type=subset_of(bench.ROUTES), default=bench.ROUTES,
@@ -43,49 +52,75 @@ def add_arguments(p):
 def run(args) -> int:
     console = Console() if sys.stdout.isatty() else Console(width=160)   # files get whole tables
     routes = args.routes
+    if args.json and Path(args.json).is_dir():               # before minutes of measuring
+        raise UsageError("--json", f"{args.json} is a folder, not a file")
     robots = [lagdyn.load(r) for r in (args.robots or DEFAULT_ROBOTS)]
     out = {"batch": args.batch, "repeats": args.repeats, "robots": {}, "scaling": {}}
-    skipped: dict = {}
+    native_skipped: dict = {}
     for robot in robots:
-        with console.status(f"measuring {robot.name} ({robot.dof} DoF)…"):
-            res = bench.measure(robot, batch=args.batch, repeats=args.repeats, routes=routes,
-                                literal_samples=args.literal_samples, skipped=skipped)
-        entry = out["robots"][robot.name] = {
-            "dof": robot.dof,
-            "us_per_sample": {r: parts["MCG"] for r, parts in res.items()},
-            "us_per_sample_by_part": res,
-        }
-        console.print(_table(robot, res))
-        if not args.no_sweep and "fast" in routes:
-            with console.status(f"single calls and batch sweep on {robot.name}…"):
-                entry["latency_us"] = bench.latency(robot)
-                entry["sweep"] = bench.sweep(robot, repeats=args.repeats,
-                                             native_times={r: res[r] for r in bench.NATIVE if r in res})
-            console.print(_latency_table(robot, entry["latency_us"]))
-            console.print(_sweep_table(robot, entry["sweep"]))
-    for route, why in skipped.items():
-        console.print(f"{route} skipped: {why}")
-    out["native_skipped"] = skipped
+        entry = out["robots"][robot.name] = _robot(console, robot, args)
+        native_skipped.update({r: why for r, why in entry["skipped"].items() if r in bench.NATIVE})
+    for route, why in native_skipped.items():
+        console.print(f"{route} skipped: {why}", highlight=False, soft_wrap=True)
+    out["native_skipped"] = native_skipped
     if not args.no_scaling:
-        with console.status("scaling sweep over synthetic chains…") as status:
-            costs, exps = bench.scaling(routes=routes, progress=lambda n: status.update(
-                f"scaling sweep over synthetic chains… n = {n} done"))
-        out["scaling"] = exps
-        out["scaling_us_per_sample"] = {r: {str(n): c for n, c in by_n.items()} for r, by_n in costs.items()}
-        t = Table(title="M+C+G µs per sample on synthetic chains, and the fitted exponent")
-        t.add_column("route")
-        sizes = sorted({n for by_n in costs.values() for n in by_n})
-        for n in sizes:
-            t.add_column(f"n={n}", justify="right")
-        t.add_column("exponent", justify="right")
-        for r, by_n in costs.items():
-            t.add_row(r, *[f"{by_n[n]:.3g}" if n in by_n else "" for n in sizes],
-                      f"{exps.get(r, float('nan')):.2f}")
-        console.print(t)
+        out.update(_scaling(console, routes, min(args.batch, bench.SCALING_BATCH), args.repeats))
     if args.json:
         _write_json(Path(args.json), out)
         console.print(f"wrote {args.json}")
     return 0
+
+
+def _robot(console, robot, args) -> dict:
+    """One robot's tables, printed, and its JSON entry. An engine route that cannot take the
+    robot is named below its table with the reason (native routes: once, after every robot)."""
+    routes, skipped = args.routes, {}
+    with console.status(f"measuring {robot.name} ({robot.dof} DoF)…"):
+        res = bench.measure(robot, batch=args.batch, repeats=args.repeats, routes=routes,
+                            literal_samples=args.literal_samples, skipped=skipped)
+    entry = {"dof": robot.dof, "us_per_sample": {r: parts["MCG"] for r, parts in res.items()},
+             "us_per_sample_by_part": res, "skipped": skipped}
+    console.print(_table(robot, res))
+    for route, why in skipped.items():
+        if route not in bench.NATIVE:
+            console.print(f"{route} skipped on {robot.name}: {why}", highlight=False, soft_wrap=True)
+    if not args.no_sweep and "fast" in routes:
+        try:
+            with console.status(f"single calls and batch sweep on {robot.name}…"):
+                entry["latency_us"] = bench.latency(robot)
+                entry["sweep"] = bench.sweep(robot, repeats=args.repeats,
+                                             native_times={r: res[r] for r in bench.NATIVE if r in res})
+        except EngineError as e:               # both are measured against Pinocchio
+            entry["sweep_skipped"] = str(e)
+            console.print(f"single calls and batch sweep skipped on {robot.name}: {e}", highlight=False, soft_wrap=True)
+        else:
+            console.print(_latency_table(robot, entry["latency_us"]))
+            console.print(_sweep_table(robot, entry["sweep"]))
+    return entry
+
+
+def _scaling(console, routes, batch, repeats) -> dict:
+    """The sweep over synthetic chains: its table, printed, and its JSON entries. A route that
+    cannot run on the chains (rtb: they are built in memory, with no robot file for it to read)
+    is not a row; it is named below the table with the reason, and in "scaling_skipped"."""
+    skipped: dict = {}
+    with console.status("scaling sweep over synthetic chains…") as status:
+        costs, exps = bench.scaling(batch=batch, repeats=repeats, routes=routes, skipped=skipped, progress=lambda n: status.update(
+            f"scaling sweep over synthetic chains… n = {n} done"))
+    t = Table(title="M+C+G µs per sample on synthetic chains, and the fitted exponent")
+    t.add_column("route")
+    sizes = sorted({n for by_n in costs.values() for n in by_n})
+    for n in sizes:
+        t.add_column(f"n={n}", justify="right")
+    t.add_column("exponent", justify="right")
+    for r, by_n in costs.items():
+        t.add_row(r, *[f"{by_n[n]:.3g}" if n in by_n else "" for n in sizes],
+                  f"{exps[r]:.2f}" if r in exps else "—")
+    console.print(t)
+    for route, why in skipped.items():
+        console.print(f"{route} skipped on the synthetic chains: {why}", highlight=False, soft_wrap=True)
+    return {"scaling": exps, "scaling_skipped": skipped,
+            "scaling_us_per_sample": {r: {str(n): c for n, c in by_n.items()} for r, by_n in costs.items()}}
 
 
 def _table(robot, res) -> Table:
@@ -126,4 +161,7 @@ def _sweep_table(robot, sw) -> Table:
 
 
 def _write_json(path: Path, data) -> None:
-    write_atomic(path, json.dumps(data, indent=2), make_folder=True)
+    try:
+        write_atomic(path, json.dumps(data, indent=2), make_folder=True)
+    except OSError as e:                       # a path the user gave: one line, exit 2
+        raise UsageError("--json", f"cannot write {path} ({e.strerror or e})") from None
