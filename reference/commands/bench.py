@@ -9,8 +9,7 @@ from pathlib import Path
 from rich.console import Console
 from rich.table import Table
 
-import lagdyn
-from lagdyn.commands import subset_of, whole_number
+from lagdyn.commands import load_robot, robot_file_options, subset_of, whole_number
 from lagdyn.errors import UsageError
 from lagdyn.files import write_atomic
 from reference import bench
@@ -47,6 +46,7 @@ def add_arguments(p):
     p.add_argument("--no-sweep", action="store_true",
                    help="skip the single-call latency and the batch-size sweep (1 … 10 000)")
     p.add_argument("--json", metavar="FILE", help="write the results as JSON")
+    robot_file_options(p)
 
 
 def run(args) -> int:
@@ -54,7 +54,7 @@ def run(args) -> int:
     routes = args.routes
     if args.json and Path(args.json).is_dir():               # before minutes of measuring
         raise UsageError("--json", f"{args.json} is a folder, not a file")
-    robots = [lagdyn.load(r) for r in (args.robots or DEFAULT_ROBOTS)]
+    robots = [load_robot(args, r) for r in (args.robots or DEFAULT_ROBOTS)]
     out = {"batch": args.batch, "repeats": args.repeats, "robots": {}, "scaling": {}}
     native_skipped: dict = {}
     for robot in robots:
@@ -92,7 +92,8 @@ def _robot(console, robot, args) -> dict:
                                              native_times={r: res[r] for r in bench.NATIVE if r in res})
         except EngineError as e:               # both are measured against Pinocchio
             entry["sweep_skipped"] = str(e)
-            console.print(f"single calls and batch sweep skipped on {robot.name}: {e}", highlight=False, soft_wrap=True)
+            console.print(f"single calls and batch sweep skipped on {robot.name}: {e}",
+                          highlight=False, soft_wrap=True)
         else:
             console.print(_latency_table(robot, entry["latency_us"]))
             console.print(_sweep_table(robot, entry["sweep"]))
@@ -105,8 +106,17 @@ def _scaling(console, routes, batch, repeats) -> dict:
     is not a row; it is named below the table with the reason, and in "scaling_skipped"."""
     skipped: dict = {}
     with console.status("scaling sweep over synthetic chains…") as status:
-        costs, exps = bench.scaling(batch=batch, repeats=repeats, routes=routes, skipped=skipped, progress=lambda n: status.update(
-            f"scaling sweep over synthetic chains… n = {n} done"))
+        costs, exps = bench.scaling(batch=batch, repeats=repeats, routes=routes, skipped=skipped, progress=lambda n:
+                                    status.update(f"scaling sweep over synthetic chains… n = {n} done"))
+    if costs:
+        console.print(_scaling_table(costs, exps))
+    for route, why in skipped.items():
+        console.print(f"{route} skipped on the synthetic chains: {why}", highlight=False, soft_wrap=True)
+    return {"scaling": exps, "scaling_skipped": skipped,
+            "scaling_us_per_sample": {r: {str(n): c for n, c in by_n.items()} for r, by_n in costs.items()}}
+
+
+def _scaling_table(costs, exps) -> Table:
     t = Table(title="M+C+G µs per sample on synthetic chains, and the fitted exponent")
     t.add_column("route")
     sizes = sorted({n for by_n in costs.values() for n in by_n})
@@ -116,11 +126,7 @@ def _scaling(console, routes, batch, repeats) -> dict:
     for r, by_n in costs.items():
         t.add_row(r, *[f"{by_n[n]:.3g}" if n in by_n else "" for n in sizes],
                   f"{exps[r]:.2f}" if r in exps else "—")
-    console.print(t)
-    for route, why in skipped.items():
-        console.print(f"{route} skipped on the synthetic chains: {why}", highlight=False, soft_wrap=True)
-    return {"scaling": exps, "scaling_skipped": skipped,
-            "scaling_us_per_sample": {r: {str(n): c for n, c in by_n.items()} for r, by_n in costs.items()}}
+    return t
 
 
 def _table(robot, res) -> Table:
