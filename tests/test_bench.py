@@ -89,3 +89,67 @@ def test_every_registered_engine_is_a_route():
         out = bench.measure(robot, batch=20, repeats=1, routes=ENGINES)
         assert sorted(out) == sorted(engines_for(robot))
         assert all(v > 0 and np.isfinite(v) for parts in out.values() for v in parts.values())
+
+
+# -- routes that cannot run on a robot are skipped, with their reason ----------------------------
+def test_a_chain_built_in_memory_is_not_timed_in_rtb():
+    """rtb reads the robot file itself; a synthetic chain has none. measure() leaves rtb out and
+    says why, the other engines time it."""
+    from reference.engines import ENGINES
+    skipped: dict = {}
+    out = bench.measure(bench.chain(3), batch=20, repeats=1, routes=ENGINES, skipped=skipped)
+    assert sorted(out) == ["drake", "mujoco", "pinocchio"]
+    assert list(skipped) == ["rtb"] and "reads the robot file as written" in skipped["rtb"]
+
+
+def test_no_route_left_is_an_empty_result_not_an_error(load):
+    skipped: dict = {}
+    assert bench.measure(load("panda"), batch=20, repeats=1, routes=("rtb",), skipped=skipped) == {}
+    assert "does not take urdf robots" in skipped["rtb"]
+
+
+def test_scaling_with_every_route_skips_rtb_on_the_chains():
+    skipped: dict = {}
+    costs, exponents = bench.scaling(sizes=(2, 4), literal_sizes=(2,), batch=50, repeats=1, skipped=skipped)
+    assert "rtb" not in costs and "rtb" not in exponents
+    assert "reads the robot file as written" in skipped["rtb"]
+    assert set(costs) | set(skipped) == set(bench.ROUTES) and not set(costs) & set(skipped)
+    assert costs["literal"].keys() == {2} and all(costs[r].keys() == {2, 4} for r in costs if r != "literal")
+    assert all(v > 0 and np.isfinite(v) for by_n in costs.values() for v in by_n.values())
+    assert set(exponents) == set(costs) - {"literal"}     # one size: no slope
+
+
+def test_bench_command_runs_to_the_end(tmp_path, capsys):
+    """`lagdyn bench` over the default robots, every route, the scaling sweep included: exit 0,
+    and the JSON names rtb as skipped on URDF robots and on the chains, timed on course_rp."""
+    import json
+
+    from lagdyn.cli import COMMANDS, run
+    from reference.cli import ENGINE_COMMANDS
+    out = tmp_path / "bench.json"
+    argv = ["bench", "--batch", "20", "--repeats", "1", "--literal-samples", "1", "--no-sweep", "--json", out]
+    assert run({**COMMANDS, **ENGINE_COMMANDS}, list(map(str, argv))) == 0
+    data = json.loads(out.read_text())
+    assert "rtb" in data["robots"]["course-rp"]["us_per_sample"]
+    assert "urdf" in data["robots"]["panda"]["skipped"]["rtb"] and "rtb" not in data["robots"]["panda"]["us_per_sample"]
+    assert "reads the robot file as written" in data["scaling_skipped"]["rtb"]
+    assert "rtb" not in data["scaling_us_per_sample"] and "fast" in data["scaling"]
+    text = capsys.readouterr().out
+    assert "rtb skipped on panda: rtb does not take urdf robots" in text
+    assert "rtb skipped on the synthetic chains: rtb reads the robot file as written" in text
+
+
+@pytest.mark.parametrize("argv, needle", [
+    (["some/missing.yaml"], "some/missing.yaml: no such file"),
+    (["panda", "--routes", "nonsense"], "--routes"),
+    (["course_rp", "--json", "."], "--json: . is a folder"),
+])
+def test_bench_usage_errors_exit_2_in_one_line(argv, needle, capsys):
+    from lagdyn.cli import COMMANDS, run
+    from reference.cli import ENGINE_COMMANDS
+    try:
+        code = run({**COMMANDS, **ENGINE_COMMANDS}, ["bench", *argv])
+    except SystemExit as e:                    # argparse's own errors
+        code = e.code
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1 and needle in err[0], err

@@ -54,6 +54,27 @@ def test_each_engine_states_the_kinds_it_takes(load):
         assert set(spec.kinds) <= {"dh", "mdh", "urdf", "mjcf"} and spec.imports
 
 
+def test_an_engine_that_reads_the_file_refuses_a_robot_without_one(tmp_path):
+    """rtb reads the robot file itself (the registry's `reads_file`): a robot built in memory (the
+    bench's synthetic chains) or whose file is gone is refused in one line, by refusal(),
+    engines_for() and engine() alike; the same rows in a file are taken."""
+    from reference.bench import chain
+    assert [s.name for s in REGISTRY if s.reads_file] == ["rtb"]
+    in_memory = chain(3)
+    why = reference.refusal("rtb", in_memory)
+    assert why is not None and "\n" not in why and "reads the robot file as written" in why and "<chain 3>" in why
+    assert reference.engines_for(in_memory) == ["pinocchio", "mujoco", "drake"]
+    assert all(reference.refusal(e, in_memory) is None for e in ("pinocchio", "mujoco", "drake"))
+    with pytest.raises(reference.EngineError, match="^rtb: <chain 3>: rtb reads the robot file as written"):
+        reference.engine("rtb", in_memory)
+    file = tmp_path / "rp.yaml"
+    file.write_text(Path(lagdyn.load("course_rp").source).read_text(encoding="utf-8"), encoding="utf-8")
+    robot = lagdyn.load(str(file))
+    assert reference.refusal("rtb", robot) is None and "rtb" in reference.engines_for(robot)
+    file.unlink()
+    assert "is no file" in reference.refusal("rtb", robot) and "rtb" not in reference.engines_for(robot)
+
+
 def test_the_registry_imports_no_engine():
     """Reading the registry (the CLI, the grader, the report at start-up) loads no engine."""
     code = ("import sys, reference; reference.ENGINES, reference.IMPORTS; "

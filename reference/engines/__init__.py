@@ -45,7 +45,7 @@ class Spec:
         source = getattr(robot, "source", "")
         if self.reads_file and not _is_file(source):
             what = f"{str(source)!r} is no file" if source else "the robot names no file"
-            return (f"{self.name} reads the robot file itself (as written, not lagdyn's reading of it), "
+            return (f"{self.name} reads the robot file as written (not lagdyn's reading of it), "
                     f"and {what} (a robot built in memory has none)")
         return None
 

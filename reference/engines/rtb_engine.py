@@ -42,7 +42,8 @@ Conventions, each checked by experiment against closed forms (tests/test_engines
   quantity (M column by column, M e_j = τ(q, 0, e_j) without gravity), offers no Coriolis
   matrix, and says so in `warnings`.
 - URDF robots are refused (the registry, reference/engines/__init__.py): RTB's URDF reader gives
-  wrong mass matrices (measured on panda and kinova).
+  wrong mass matrices (measured on panda and kinova). So is a robot with no robot file to read
+  (one built in memory, like the bench's synthetic chains): the registry's `reads_file`.
 """
 from __future__ import annotations
 
