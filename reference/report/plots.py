@@ -61,12 +61,36 @@ def _png(fig) -> bytes:
     return buf.getvalue()
 
 
+SUPERSCRIPT = str.maketrans("0123456789-", "⁰¹²³⁴⁵⁶⁷⁸⁹⁻")
+
+
+class Powers(LogFormatterSciNotation):
+    """LogFormatterSciNotation's labels (10⁻¹⁶, 2×10⁻¹⁶) written in Unicode instead of mathtext:
+    the same text, without parsing TeX for each tick (a third of the drawing time)."""
+
+    def __call__(self, x, pos=None):
+        return plain(super().__call__(x, pos))
+
+
+def plain(label: str) -> str:
+    """'$\\mathdefault{2\\times10^{-16}}$' -> '2×10⁻¹⁶'; other labels unchanged."""
+    prefix, suffix = "$\\mathdefault{", "}$"
+    if not (label.startswith(prefix) and label.endswith(suffix)):
+        return label
+    body = label[len(prefix):-len(suffix)].replace("\\times", "×")
+    base, _, power = body.partition("^")
+    out = base.replace("-", "−")
+    if power:
+        out += power.strip("{}").translate(SUPERSCRIPT)
+    return out
+
+
 def _log_axis(axis):
     """Decades labelled 10ⁿ (at most about six); where the data span less than two decades, the
     minor ticks between them labelled too, so that every log axis can be read."""
     axis.set_major_locator(LogLocator(base=10, numticks=7))
-    axis.set_major_formatter(LogFormatterSciNotation(base=10))
-    axis.set_minor_formatter(LogFormatterSciNotation(base=10, labelOnlyBase=False, minor_thresholds=(2, 1)))
+    axis.set_major_formatter(Powers(base=10))
+    axis.set_minor_formatter(Powers(base=10, labelOnlyBase=False, minor_thresholds=(2, 1)))
     axis.set_tick_params(which="minor", labelsize=6.5)
 
 
@@ -96,6 +120,8 @@ def _heatmap(rows: dict, names: list[str]):
         ax.set_xlabel("j (joint index)")
         ax.set_ylabel("i (joint)")
     bar = fig.colorbar(im, cax=fig.add_axes((0.89, 0.13, 0.02, 0.77)))
+    bar.formatter = Powers(base=10, labelOnlyBase=False)     # the colorbar's own labels, in Unicode
+    bar.minorformatter = Powers(base=10, labelOnlyBase=False)
     bar.set_label("max |ΔM_ij| over the samples (kg·m², kg)")
     return fig
 
