@@ -414,10 +414,12 @@ def build(robot: Robot, *, samples: int, seed: int, engines=None,
     stages = Stages(progress)
     stages("sampling states")
     s = States.sample(robot, samples, seed)
-    stages("lagdyn: M, C, G, τ")
-    own = cmp.lagdyn_values(robot, s.q, s.qd, s.qdd, quantities=QUANTITIES)
+    # the engines load before lagdyn's first kernel call: while lagdyn's kernels compile (first
+    # run only, in the background), the engines' imports and parsers run
     stages("loading the engines")
     loaded, info = load_engines(robot, names)
+    stages("lagdyn: M, C, G, τ")
+    own = cmp.lagdyn_values(robot, s.q, s.qd, s.qdd, quantities=QUANTITIES)
     runs = {name: run_engine(eng, s, stages(f"{name}: M, C, G, τ", 4 * samples)) for name, eng in loaded.items()}
     stages("scales of the quantities at each state")
     for run in runs.values():
