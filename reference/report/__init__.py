@@ -27,9 +27,21 @@ def schema() -> dict:
 
 
 def validate(data: dict) -> None:
-    """Raise jsonschema.ValidationError unless `data` is a valid report.json."""
+    """Raise jsonschema.ValidationError unless `data` is a valid report.json (the most relevant
+    error, as jsonschema.validate raises it)."""
     import jsonschema
-    jsonschema.validate(data, schema())
+    error = jsonschema.exceptions.best_match(_validator().iter_errors(data))
+    if error is not None:
+        raise error
+
+
+@lru_cache(maxsize=1)
+def _validator():
+    """The validator of the schema's own draft. Unlike jsonschema.validate it does not check the
+    schema against its meta-schema on every call (two thirds of the time): the shipped schema is
+    checked once, by the tests."""
+    import jsonschema
+    return jsonschema.validators.validator_for(schema())(schema())
 
 
 def to_json(data: dict) -> str:
