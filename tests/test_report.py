@@ -393,6 +393,52 @@ def test_a_failing_renderer_leaves_the_previous_report_intact(previous, tmp_path
     assert sorted(p.name for p in tmp_path.iterdir()) == ["course_rp"]       # no temporary folder
 
 
+def test_log_axis_labels_are_unicode_powers_of_ten():
+    """The labels of a log axis read as LogFormatterSciNotation's mathtext would draw them."""
+    label = plots_module.Powers(base=10)
+    assert [label(x) for x in (1e-16, 1.0, 1e3, 1e12)] == ["10⁻¹⁶", "10⁰", "10³", "10¹²"]
+    assert [label(x) for x in (2e-16, 5e-19, 3e4)] == ["2×10⁻¹⁶", "5×10⁻¹⁹", "3×10⁴"]
+    assert plots_module.Powers(base=10, labelOnlyBase=True)(2e-16) == ""     # decades only
+
+
+def test_figures_draw_no_mathtext(previous):
+    """Every tick label of the three figures (colorbar included) is plain text, and the log axes
+    are labelled with powers of ten."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    drawn = plots_module.drawings(previous[0])
+    assert set(drawn) == {"heatmap_M", "errors", "sweep"}
+    for name, (draw, _) in drawn.items():
+        fig = draw()
+        FigureCanvasAgg(fig).draw()
+        labels = [t.get_text() for ax in fig.axes for axis in (ax.xaxis, ax.yaxis)
+                  for t in axis.get_ticklabels(which="both") if t.get_text()]
+        assert labels and not [t for t in labels if "$" in t], name
+        assert any("10⁻" in t for t in labels), name
+
+
+def test_the_engines_load_before_lagdyn_computes():
+    """The engines' imports and parsers run before lagdyn's first kernel call (where a first
+    run waits for lagdyn's kernels to compile)."""
+    stages = []
+    build(lagdyn.load("course_rp"), samples=5, seed=0, engines=["pinocchio"],
+          progress=lambda stage, total=None: stages.append(stage) or (lambda k=1: None))
+    assert stages[:3] == ["sampling states", "loading the engines", "lagdyn: M, C, G, τ"]
+
+
+def test_the_report_command_leaves_the_garbage_collector_on(tmp_path):
+    """`lagdyn report` pauses the collector while it computes and draws, and turns it back on,
+    after a report and after a report that cannot be written."""
+    import gc
+    assert gc.isenabled()
+    assert lagdyn_cli("report", "course_rp", "--samples", "5", "--engines", "pinocchio",
+                      "--format", "json", "--out", tmp_path) == 0
+    assert gc.isenabled()
+    (tmp_path / "file").write_text("")
+    assert lagdyn_cli("report", "course_rp", "--samples", "5", "--engines", "pinocchio",
+                      "--format", "json", "--out", tmp_path / "file" / "out") == 2
+    assert gc.isenabled()
+
+
 def test_an_interrupted_write_leaves_no_half_written_file(previous, tmp_path, monkeypatch):
     """Interrupted between moving the files into place: each file is either the old one or the
     new one, complete."""

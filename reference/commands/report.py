@@ -72,7 +72,7 @@ def run(args) -> int:
             folder = folder.with_name(folder.name + "_")
         folders.add(folder)
         engines = list(args.engines) if args.engines is not None else engines_for(robot)
-        with _progress(err, robot.name) as progress:
+        with _progress(err, robot.name) as progress, _no_full_collections():
             report = build(robot, samples=args.samples, seed=args.seed, engines=engines, tolerance=tolerance,
                            command=reproduce(arg, args, engines, tolerance), progress=progress)
             progress("drawing and writing the report")
@@ -138,6 +138,24 @@ def _short_cause(v: dict, notes: list[dict]) -> str:
         if v["cause"] and note["text"].endswith(v["cause"]):
             return v["text"].replace(v["cause"], f"note {i} below")
     return v["text"]
+
+
+class _no_full_collections:
+    """Python's cyclic garbage collector paused while one robot's report is computed and drawn.
+    Once the engines are imported there are ~300 000 objects to scan, and the report's arrays
+    and figures trigger a full scan every few hundred milliseconds: 0.4 s of a 3.5 s report.
+    Its garbage, a few figures, is collected once the collector runs again (at most one report's
+    worth is held at a time)."""
+
+    def __enter__(self):
+        import gc
+        self.was = gc.isenabled()
+        gc.disable()
+
+    def __exit__(self, *exc):
+        import gc
+        if self.was:
+            gc.enable()
 
 
 def _writing(path, write):

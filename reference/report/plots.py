@@ -23,20 +23,25 @@ ZERO_COLOR = "#d9d9d9"      # heatmap entries where the two agree exactly
 
 def figures(report: RobotReport) -> dict[str, tuple[bytes, str]]:
     """name -> (PNG bytes, caption)."""
+    return {name: (_png(draw()), caption) for name, (draw, caption) in drawings(report).items()}
+
+
+def drawings(report: RobotReport) -> dict:
+    """name -> (a function drawing the matplotlib Figure, caption), for the figures the report has."""
     out = {}
     engines = [n for n, e in report.data["engines"].items() if e["loaded"]]
     rows = {n: report.rows.get(("lagdyn", "M", n)) for n in engines}
     rows = {n: r for n, r in rows.items() if r and "_entry_max" in r}
     if rows:
-        out["heatmap_M"] = (_png(_heatmap(rows, report.data["joint_names"])),
+        out["heatmap_M"] = (lambda: _heatmap(rows, report.data["joint_names"]),
                             "Worst |ΔM_ij| over all samples, lagdyn vs each engine (log₁₀, kg·m² or kg); "
                             "grey: exactly equal on every sample")
     if any(("lagdyn", k, n) in report.rows for k in QUANTITIES for n in engines):
-        out["errors"] = (_png(_distributions(report, engines)),
+        out["errors"] = (lambda: _distributions(report, engines),
                          "Distribution over the samples of the relative error max_ij |Δ| / scale; "
                          "samples where lagdyn and the engine are exactly equal are counted in the legend")
     if report.sweep:
-        out["sweep"] = (_png(_sweep(report.sweep)),
+        out["sweep"] = (lambda: _sweep(report.sweep),
                         f"M (diagonal), C and G along joint '{report.sweep['name']}', the other joints "
                         "at 0 (or their nearest limit), q̇ fixed (report.json: sweep); lagdyn as lines, "
                         "one per joint, engines as markers; below, max_i |engine − lagdyn| (log scale, "
@@ -67,7 +72,7 @@ SUPERSCRIPT = str.maketrans("0123456789-", "⁰¹²³⁴⁵⁶⁷⁸⁹⁻")
 
 class Powers(LogFormatterSciNotation):
     """LogFormatterSciNotation's labels (10⁻¹⁶, 2×10⁻¹⁶) written in Unicode instead of mathtext:
-    the same text, without parsing TeX for each tick (a third of the drawing time)."""
+    the same text, without parsing TeX for each label (a sixth of the drawing time)."""
 
     def __call__(self, x, pos=None):
         return plain(super().__call__(x, pos))
