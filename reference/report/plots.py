@@ -23,20 +23,25 @@ ZERO_COLOR = "#d9d9d9"      # heatmap entries where the two agree exactly
 
 def figures(report: RobotReport) -> dict[str, tuple[bytes, str]]:
     """name -> (PNG bytes, caption)."""
+    return {name: (_png(draw()), caption) for name, (draw, caption) in drawings(report).items()}
+
+
+def drawings(report: RobotReport) -> dict:
+    """name -> (a function drawing the matplotlib Figure, caption), for the figures the report has."""
     out = {}
     engines = [n for n, e in report.data["engines"].items() if e["loaded"]]
     rows = {n: report.rows.get(("lagdyn", "M", n)) for n in engines}
     rows = {n: r for n, r in rows.items() if r and "_entry_max" in r}
     if rows:
-        out["heatmap_M"] = (_png(_heatmap(rows, report.data["joint_names"])),
+        out["heatmap_M"] = (lambda: _heatmap(rows, report.data["joint_names"]),
                             "Worst |ΔM_ij| over all samples, lagdyn vs each engine (log₁₀, kg·m² or kg); "
                             "grey: exactly equal on every sample")
     if any(("lagdyn", k, n) in report.rows for k in QUANTITIES for n in engines):
-        out["errors"] = (_png(_distributions(report, engines)),
+        out["errors"] = (lambda: _distributions(report, engines),
                          "Distribution over the samples of the relative error max_ij |Δ| / scale; "
                          "samples where lagdyn and the engine are exactly equal are counted in the legend")
     if report.sweep:
-        out["sweep"] = (_png(_sweep(report.sweep)),
+        out["sweep"] = (lambda: _sweep(report.sweep),
                         f"M (diagonal), C and G along joint '{report.sweep['name']}', the other joints "
                         "at 0 (or their nearest limit), q̇ fixed (report.json: sweep); lagdyn as lines, "
                         "one per joint, engines as markers; below, max_i |engine − lagdyn| (log scale, "
@@ -57,16 +62,41 @@ def _png(fig) -> bytes:
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     FigureCanvasAgg(fig)
     buf = io.BytesIO()
-    fig.savefig(buf, format="png")
+    # zlib level 3, not 6: the same pixels, a quarter less encoding time, files within a few %
+    fig.savefig(buf, format="png", pil_kwargs={"compress_level": 3})
     return buf.getvalue()
+
+
+SUPERSCRIPT = str.maketrans("0123456789-", "⁰¹²³⁴⁵⁶⁷⁸⁹⁻")
+
+
+class Powers(LogFormatterSciNotation):
+    """LogFormatterSciNotation's labels (10⁻¹⁶, 2×10⁻¹⁶) written in Unicode instead of mathtext:
+    the same text, without parsing TeX for each label (a sixth of the drawing time)."""
+
+    def __call__(self, x, pos=None):
+        return plain(super().__call__(x, pos))
+
+
+def plain(label: str) -> str:
+    """'$\\mathdefault{2\\times10^{-16}}$' -> '2×10⁻¹⁶'; other labels unchanged."""
+    prefix, suffix = "$\\mathdefault{", "}$"
+    if not (label.startswith(prefix) and label.endswith(suffix)):
+        return label
+    body = label[len(prefix):-len(suffix)].replace("\\times", "×")
+    base, _, power = body.partition("^")
+    out = base.replace("-", "−")
+    if power:
+        out += power.strip("{}").translate(SUPERSCRIPT)
+    return out
 
 
 def _log_axis(axis):
     """Decades labelled 10ⁿ (at most about six); where the data span less than two decades, the
     minor ticks between them labelled too, so that every log axis can be read."""
     axis.set_major_locator(LogLocator(base=10, numticks=7))
-    axis.set_major_formatter(LogFormatterSciNotation(base=10))
-    axis.set_minor_formatter(LogFormatterSciNotation(base=10, labelOnlyBase=False, minor_thresholds=(2, 1)))
+    axis.set_major_formatter(Powers(base=10))
+    axis.set_minor_formatter(Powers(base=10, labelOnlyBase=False, minor_thresholds=(2, 1)))
     axis.set_tick_params(which="minor", labelsize=6.5)
 
 
@@ -96,6 +126,8 @@ def _heatmap(rows: dict, names: list[str]):
         ax.set_xlabel("j (joint index)")
         ax.set_ylabel("i (joint)")
     bar = fig.colorbar(im, cax=fig.add_axes((0.89, 0.13, 0.02, 0.77)))
+    bar.formatter = Powers(base=10, labelOnlyBase=False)     # the colorbar's own labels, in Unicode
+    bar.minorformatter = Powers(base=10, labelOnlyBase=False)
     bar.set_label("max |ΔM_ij| over the samples (kg·m², kg)")
     return fig
 
