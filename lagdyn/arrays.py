@@ -103,6 +103,7 @@ def of(robot) -> Compiled:
     """The robot compiled, on first use, and kept on it (it is fixed once built)."""
     c = robot.__dict__.get(CACHE_KEY)
     if c is None:
+        jit.wait()
         jit.announce()
         c = robot.__dict__[CACHE_KEY] = Compiled(robot)
     return c

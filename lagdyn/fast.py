@@ -163,8 +163,15 @@ def inverse_dynamics(robot, q, qd, qdd):
 
 
 def forward_dynamics(robot, q, qd, tau):
-    """q̈ = M(q)⁻¹ (τ − C(q, q̇) − G(q)) (Cholesky per sample; pivoting where M is not positive definite)."""
-    return _vector(robot, K.FORWARD, _QQDTAU, (q, qd, tau))
+    """q̈ = M(q)⁻¹ (τ − C(q, q̇) − G(q)), (n,) or (B, n) (Cholesky per sample; pivoting where M is
+    not positive definite)."""
+    c, (q2, qd2, tau2), single = _many(robot, _QQDTAU, (q, qd, tau))
+    if single:
+        q2, qd2, tau2 = q2[None], qd2[None], tau2[None]
+    out = np.empty((1,) + q2.shape)
+    if not K.evaluate_derived(K.FORWARD, q2, qd2, tau2, c.pack, c.work, _NO_MAT, out):
+        raise _bad(robot, _QQDTAU, (q2, qd2, tau2))
+    return out[0, 0] if single else out[0]
 
 
 def mcg(robot, q, qd):
@@ -186,6 +193,6 @@ def coriolis_matrix(robot, q, qd):
     if single:
         q2, qd2 = q2[None], qd2[None]
     C = np.empty((q2.shape[0], c.n, c.n))
-    if not _evaluate(K.CORIOLIS_MATRIX, q2, qd2, qd2, c.pack, c.work, C, _NO_VEC):
+    if not K.evaluate_derived(K.CORIOLIS_MATRIX, q2, qd2, qd2, c.pack, c.work, C, _NO_VEC):
         raise _bad(robot, _QQD, (q2, qd2))
     return C[0] if single else C

@@ -74,17 +74,17 @@ N6, N9, N12 = _U(6 * LANES), _U(9 * LANES), _U(12 * LANES)
 HN = _U(3 * LANES)                              # h̄ (h̃): 3 adjacent slots
 
 # -- what `evaluate` computes (named flags, combined with |) --------------------------------
+# `evaluate`:
 POSES = 1                  # ⁰A_i into mat (B, n, 16)
 MASS = 2                   # M into mat (B, n, n)
 FORCES = 4                 # C into vec[0] ...
 WITH_ACCELERATION = 8      # ... plus M q̈ (q̈ from the third state argument)
 WITH_GRAVITY = 16          # ... plus G
 GRAVITY = 32               # G into vec[1] (vec[0] if FORCES is not asked)
+# `evaluate_derived`:
 CORIOLIS_MATRIX = 64       # Christoffel C into mat (B, n, n)
 FORWARD = 128              # q̈ = M⁻¹ (τ − C − G) into vec[0], τ the third state argument
 INERTIA = MASS | FORCES | CORIOLIS_MATRIX | FORWARD     # what needs the Σ̄ of each link
-VELOCITIES = FORCES | CORIOLIS_MATRIX | FORWARD          # what needs Ω, Ω̇, Q̄̇
-GRAVITIES = GRAVITY | WITH_GRAVITY | FORWARD             # what needs G
 
 
 def work(n: int) -> np.ndarray:
@@ -601,20 +601,17 @@ def _pivoting_solve(M, tau, bias, x):
 
 @kernel
 def evaluate(flags, q, qd, qdd, pack, w, mat, vec):
-    """The quantities named by `flags` for the B states (q, q̇, q̈ or τ), LANES at a time, with
-    the work array w (`work`); one kinematics pass per chunk serves them all. Returns False if
-    any input entry is not finite."""
+    """The quantities of the model named by `flags` (POSES, MASS, FORCES with or without
+    WITH_ACCELERATION and WITH_GRAVITY, GRAVITY) for the B states (q, q̇, q̈), LANES at a time,
+    with the work array w (`work`); one kinematics pass per chunk serves them all. Returns
+    False if an input entry it reads is not finite."""
     B, n = q.shape
     inertia = (flags & INERTIA) != 0
-    velocities = (flags & VELOCITIES) != 0
-    accel = (flags & WITH_ACCELERATION) != 0         # never with FORWARD, whose third argument is τ
-    gravities = (flags & GRAVITIES) != 0
+    velocities = (flags & FORCES) != 0
+    accel = (flags & WITH_ACCELERATION) != 0
+    gravities = (flags & (GRAVITY | WITH_GRAVITY)) != 0
     with_gravity = (flags & WITH_GRAVITY) != 0
-    forward = (flags & FORWARD) != 0
-    Mc = np.empty((LANES if forward else 0, n, n))
-    bias = np.empty((LANES if forward else 0, n))
     gslot = 1 if flags & FORCES else 0
-    lane0 = B - B                                     # 0, typed like c0 (see the module's help)
     for c0 in range(0, B, LANES):
         bc = min(LANES, B - c0)
         kinematics(q, c0, bc, pack, w, inertia)
@@ -622,26 +619,47 @@ def evaluate(flags, q, qd, qdd, pack, w, mat, vec):
             _poses_into(n, bc, pack, w, mat, c0)
         if flags & MASS:
             _mass_into(n, bc, pack, w, mat, c0)
-        if velocities:
-            _velocities(n, c0, bc, qd, qdd, pack, w, accel)
         if gravities:
             _gravity(n, pack, w)
-        if flags & CORIOLIS_MATRIX:
-            _coriolis_matrix_into(n, bc, pack, w, mat, c0)
-        if flags & (FORCES | FORWARD):
+        if velocities:
+            _velocities(n, c0, bc, qd, qdd, pack, w, accel)
             _forces(n, pack, w)
-        if flags & FORCES:
             _put_forces(n, bc, w, vec[0], c0, with_gravity)
         if flags & GRAVITY:
             _put_gravity(n, bc, w, vec[gslot], c0)
+    if not velocities:                           # q̇ and q̈ are q again
+        return _finite(q)
+    return _finite(q) and _finite(qd) and (not accel or _finite(qdd))
+
+
+@kernel
+def evaluate_derived(flags, q, qd, tau, pack, w, mat, vec):
+    """The quantities derived from the model: the Christoffel C matrix (CORIOLIS_MATRIX, into
+    mat) or q̈ = M⁻¹ (τ − C − G) (FORWARD, into vec[0]), for the B states (q, q̇, τ).
+
+    An entry of its own, compiled apart from `evaluate`: a first run compiles the two at once
+    (lagdyn.jit.compile_in_background), and a program that needs neither never compiles it."""
+    B, n = q.shape
+    inertia = (flags & INERTIA) != 0
+    no_acceleration = (flags & WITH_ACCELERATION) != 0       # False: τ is no q̈
+    forward = (flags & FORWARD) != 0
+    Mc = np.empty((LANES if forward else 0, n, n))
+    bias = np.empty((LANES if forward else 0, n))
+    lane0 = B - B                                     # 0, typed like c0 (see the module's help)
+    for c0 in range(0, B, LANES):
+        bc = min(LANES, B - c0)
+        kinematics(q, c0, bc, pack, w, inertia)
+        _velocities(n, c0, bc, qd, tau, pack, w, no_acceleration)
+        if flags & CORIOLIS_MATRIX:
+            _coriolis_matrix_into(n, bc, pack, w, mat, c0)
         if forward:
+            _gravity(n, pack, w)
+            _forces(n, pack, w)
             _mass_into(n, bc, pack, w, Mc, lane0)
             _put_forces(n, bc, w, bias, lane0, forward)
             for b in range(bc):
-                _cholesky_solve(Mc[b], qdd[c0 + b], bias[b], vec[0, c0 + b])
-    if not (velocities or forward):              # q̇ and q̈ are q again (or unused)
-        return _finite(q)
-    return _finite(q) and _finite(qd) and (not (accel or forward) or _finite(qdd))
+                _cholesky_solve(Mc[b], tau[c0 + b], bias[b], vec[0, c0 + b])
+    return _finite(q) and _finite(qd) and (not forward or _finite(tau))
 
 
 @kernel

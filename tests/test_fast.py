@@ -6,6 +6,7 @@ from __future__ import annotations
 import copy
 import dataclasses
 import hashlib
+import json
 import os
 import pickle
 import shutil
@@ -80,6 +81,67 @@ def test_one_signature_whatever_the_input_arrays(load):
         r.mass_matrix(x)
         r.inverse_dynamics(x, x, x)
     assert len(K.evaluate.signatures) == 1, K.evaluate.signatures
+
+
+_KERNELS_REPORT = """
+import json, re
+from lagdyn import jit, kernels as K
+jit.compile_all()
+out = {}
+for name, f in vars(K).items():
+    if hasattr(f, "overloads") and f.overloads:
+        asm = next(iter(f.inspect_asm().values()))
+        out[name] = [len(f.overloads), len(re.findall(r"\\bv\\w+pd\\b", asm)),
+                     len(re.findall(r"\\bv\\w+sd\\b", asm))]
+print(json.dumps(out))
+"""
+
+
+def test_each_kernel_compiles_once_and_joins_the_lanes(tmp_path):
+    """From an empty cache, the API's batch and one-state calls compile each kernel for one
+    argument type only (a literal argument would make a second), and the kernels that carry
+    the arithmetic are mostly packed instructions (v...pd: four samples at once), not scalar
+    ones (v...sd): a signed index or a runtime stride would silently lose that."""
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path)}
+    res = subprocess.run([sys.executable, "-c", _KERNELS_REPORT], env=env, capture_output=True,
+                         text=True, timeout=600)
+    assert res.returncode == 0, res.stderr[-2000:]
+    kernels = json.loads(res.stdout.splitlines()[-1])
+    assert {"evaluate", "evaluate_q", "evaluate_qqq", "kinematics", "_mass_into"} <= set(kernels)
+    assert {k: v[0] for k, v in kernels.items() if v[0] != 1} == {}
+    for name in ("kinematics", "_mass_into", "_velocities", "_forces", "_gravity",
+                 "_inertia_times_omega", "_qdot_times_composite", "_trace_into"):
+        packed, scalar = kernels[name][1:]
+        assert packed > 2 * scalar, (name, packed, scalar)
+
+
+def test_a_first_run_compiles_in_the_background_and_says_so_once(tmp_path):
+    """`lagdyn show` on an empty cache: one 'compiling' line, the kernels cached for the next
+    run, which says nothing; a command that fails before computing leaves no process behind."""
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "cache")}
+    cli = [sys.executable, "-c", "from reference.cli import main; main()"]
+    res, _ = _run([*cli, "show", "course_rp"], env)
+    assert res.returncode == 0, res.stderr[-2000:]
+    assert res.stderr.count("compiling") == 1, res.stderr
+    assert list((tmp_path / "cache").rglob("kernels.evaluate-*.nbi"))
+    res, _ = _run([*cli, "show", "course_rp"], env)
+    assert res.returncode == 0 and "compiling" not in res.stderr, res.stderr
+    env["NUMBA_CACHE_DIR"] = str(tmp_path / "cold")
+    res, _ = _run([*cli, "show", str(tmp_path / "missing.yaml")], env)
+    assert res.returncode == 2 and "missing.yaml" in res.stderr
+    assert not _processes_with(env["NUMBA_CACHE_DIR"].encode())
+
+
+def _processes_with(text: bytes) -> list[int]:
+    """Processes whose environment contains `text`."""
+    found = []
+    for proc in Path("/proc").glob("[0-9]*"):
+        try:
+            if text in (proc / "environ").read_bytes():
+                found.append(int(proc.name))
+        except OSError:
+            pass
+    return found
 
 
 @pytest.mark.parametrize("name", ["panda", "baxter", "course_rp"])

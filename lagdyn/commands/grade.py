@@ -13,6 +13,9 @@ EXAMPLES = """examples:
   lagdyn grade folder/ --results out/results.json --feedback out/feedback.md"""
 
 
+COMPUTES = True         # uses lagdyn's kernels: the command line compiles them in the background
+
+
 def add_arguments(p):
     p.add_argument("submission", help="the student's .py file, .ipynb notebook, or a folder holding one")
     p.add_argument("--robot", help="robot file, URDF or bundled name (default: the assignment's 'robot')")

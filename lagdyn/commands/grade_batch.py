@@ -17,6 +17,9 @@ EXAMPLES = """examples:
   lagdyn grade-batch submissions/ --robot robot.yaml --out grades/ --scheduler tcp://10.0.0.5:8786"""
 
 
+COMPUTES = True         # uses lagdyn's kernels: the command line compiles them in the background
+
+
 def add_arguments(p):
     from lagdyn.commands.grade import add_language
     p.add_argument("folder", help="one submission per entry: a .py or .ipynb file, or a folder")

@@ -15,6 +15,9 @@ EXAMPLES = """examples:
   lagdyn show robot.urdf.xacro --xacro-arg prefix:=left_"""
 
 
+COMPUTES = True         # uses lagdyn's kernels: the command line compiles them in the background
+
+
 def add_arguments(p):
     robot_file_options(p)
     p.add_argument("robot", nargs="?", default="course_rp", help="robot file, URDF or bundled name")

@@ -46,6 +46,9 @@ EXAMPLES = """examples:
   lagdyn simulate puma560 --tau torques.csv --dt 5e-4 --out runs/puma"""
 
 
+COMPUTES = True         # uses lagdyn's kernels: the command line compiles them in the background
+
+
 def add_arguments(p):
     robot_file_options(p)
     p.add_argument("robot", nargs="?", default="pendulum", help="robot file, URDF or bundled name")

@@ -30,6 +30,9 @@ examples:
   lagdyn bench panda ur5 baxter --json bench.json"""
 
 
+COMPUTES = True         # uses lagdyn's kernels: the command line compiles them in the background
+
+
 def add_arguments(p):
     p.add_argument("robots", nargs="*", metavar="ROBOT",
                    help=f"robot files or names (default: {' '.join(DEFAULT_ROBOTS)})")

@@ -20,6 +20,9 @@ EXAMPLES = """examples:
 """
 
 
+COMPUTES = True         # uses lagdyn's kernels: the command line compiles them in the background
+
+
 def add_arguments(p):
     p.formatter_class = argparse.RawDescriptionHelpFormatter
     p.epilog = EXAMPLES

@@ -16,6 +16,9 @@ EXAMPLES = """examples:
   lagdyn conformance --samples 50 --out /tmp/conformance.md"""
 
 
+COMPUTES = True         # uses lagdyn's kernels: the command line compiles them in the background
+
+
 def add_arguments(p):
     p.add_argument("--samples", type=whole_number(3), default=200,
                    help="states per robot for the lagdyn API (default 200; the literal L1–L10 path "

@@ -24,6 +24,9 @@ EXAMPLES = """examples:
   lagdyn report robot.urdf --out build/reports --format json --junit report.xml"""
 
 
+COMPUTES = True         # uses lagdyn's kernels: the command line compiles them in the background
+
+
 def add_arguments(p):
     p.epilog = EXAMPLES
     p.formatter_class = argparse.RawDescriptionHelpFormatter
