@@ -55,8 +55,8 @@ def run(commands: dict, argv=None) -> int:
     try:
         command = importlib.import_module(args._module)
         if getattr(command, "COMPUTES", False):      # compile the kernels while it starts up
-            from . import jit
-            jit.compile_in_background()
+            from . import warmup
+            warmup.compile_in_background()
         return int(command.run(args) or 0)
     except (RobotFileError, UsageError) as e:       # a user mistake: one line, exit 2
         print(f"lagdyn: {e}", file=sys.stderr)

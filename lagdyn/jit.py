@@ -9,9 +9,7 @@ compiling; `compile_times()` reports the seconds spent per kernel (own time, cal
 """
 from __future__ import annotations
 
-import atexit
 import os
-import subprocess
 import sys
 import tempfile
 import time
@@ -74,7 +72,8 @@ def announce() -> None:
 _COMPILING = "lagdyn: compiling the numeric kernels (first run only; cached afterwards)…"
 
 
-def _say_compiling() -> None:
+def say_compiling() -> None:
+    """Say once per process that the kernels are being compiled."""
     global _said
     if not _said:
         _said = True
@@ -88,7 +87,7 @@ class _Listener(event.Listener):
     def on_start(self, ev):
         d = ev.data["dispatcher"]
         if getattr(d.py_func, "__module__", "").startswith("lagdyn."):
-            _say_compiling()
+            say_compiling()
             if not _stack:
                 _saved[:] = [numba.config.OPT, numba.config.SLP_VECTORIZE]
                 _settings()
@@ -123,85 +122,27 @@ def _settings() -> None:
         numba.config.SLP_VECTORIZE = 1
 
 
-# -- compiling in the background ---------------------------------------------------------
-_warming: list = []          # the compiling process, while one runs
+# -- a compilation in the background (lagdyn.warmup starts it) ------------------------------
+_warming: list = []          # the compiling processes, while they run
 
 
-def cached() -> bool:
-    """Whether the kernels' compiled code is in numba's cache for this source and machine."""
-    from . import kernels
-    try:
-        return bool(kernels.evaluate._cache._cache_file._load_index())
-    except Exception:          # noqa: BLE001 - numba's cache internals moved: compile here as before
-        return True
+def wait() -> None:
+    """Wait until the background compilation has cached the batch kernels (each process says so
+    in one line, then goes on with the one-state entries); called before a robot's first kernel
+    call. "" (a process that ended without saying so) leaves the compile to this process."""
+    for p in _warming:
+        if p.stdout is not None:
+            p.stdout.readline()
+            p.stdout.close()
+            p.stdout = None
 
 
-def compile_in_background() -> None:
-    """Start compiling the kernels in another process when they are not cached yet.
-
-    A command's first run then compiles on one core while it reads its robot and loads the
-    engines on the other; the first robot used here waits for that process (`wait`) and loads
-    the kernels from the cache. Nothing happens when the cache is warm (one index file read)."""
-    if _warming or cached():
-        return
-    env = dict(os.environ)
-    if numba.config.CACHE_DIR:
-        env["NUMBA_CACHE_DIR"] = str(numba.config.CACHE_DIR)
-    for part in ENTRIES:                   # one process each: they compile at once
-        try:
-            _warming.append(subprocess.Popen(
-                [sys.executable, "-c", f"from lagdyn import jit; jit.compile_all({part!r})"],
-                env=env, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL))
-        except OSError:        # no process to spare: the kernels compile here when first used
-            break
-    if not _warming:
-        return
-    atexit.register(_stop)
-    _say_compiling()
-
-
-def _stop() -> None:
+def stop() -> None:
     """At exit, stop the compilation if it still runs (its finished kernels stay cached)."""
     while _warming:
         p = _warming.pop()
         p.kill()
         p.wait()
-
-
-def wait() -> None:
-    """Wait until the background compilation has cached the batch kernel (it says so in one
-    line, then goes on with the one-state entries); called before a robot's first kernel call."""
-    for p in _warming:
-        if p.stdout is not None:
-            p.stdout.readline()              # "" if it ended without saying so: compile here
-            p.stdout.close()
-            p.stdout = None
-
-
-ENTRIES = ("model", "derived")     # kernels.evaluate (and its one-state entries), evaluate_derived
-
-
-def compile_all(part: str = "") -> None:
-    """Compile the entry kernels of `part` (ENTRIES; all by default) for the argument types the
-    API passes: the batch kernel first, then, after a line on stdout saying it is cached, the
-    one-state entries."""
-    import numpy as np
-
-    from . import arrays, kernels as K
-    from .io import load
-    r = load("course_rp")
-    if part == "derived":      # its own kernels first, with the types evaluate_derived passes;
-        c = arrays.of(r)       # the shared ones are by then cached by the "model" process
-        n, one = r.dof, np.ones(r.dof)
-        K._coriolis_matrix_into(n, 1, c.pack, c.work, np.zeros((1, n, n)), 0)
-        K._cholesky_solve(np.eye(n), one, one, np.zeros(n))
-    for x in (np.zeros((2, r.dof)), np.zeros(r.dof)):
-        if part in ("", "model"):
-            r.forward_kinematics(x), r.mass_matrix(x), r.gravity(x), r.coriolis(x, x)
-            r.inverse_dynamics(x, x, x)
-        if part in ("", "derived") and x.ndim == 2:
-            r.coriolis_matrix(x, x), r.forward_dynamics(x, x, x)
-        print("compiled", x.ndim, flush=True)
 
 
 def kernel(f):

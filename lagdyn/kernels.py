@@ -638,7 +638,7 @@ def evaluate_derived(flags, q, qd, tau, pack, w, mat, vec):
     mat) or q̈ = M⁻¹ (τ − C − G) (FORWARD, into vec[0]), for the B states (q, q̇, τ).
 
     An entry of its own, compiled apart from `evaluate`: a first run compiles the two at once
-    (lagdyn.jit.compile_in_background), and a program that needs neither never compiles it."""
+    (lagdyn.warmup), and a program that needs neither never compiles it."""
     B, n = q.shape
     inertia = (flags & INERTIA) != 0
     no_acceleration = (flags & WITH_ACCELERATION) != 0       # False: τ is no q̈

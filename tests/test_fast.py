@@ -85,8 +85,8 @@ def test_one_signature_whatever_the_input_arrays(load):
 
 _KERNELS_REPORT = """
 import json, re
-from lagdyn import jit, kernels as K
-jit.compile_all()
+from lagdyn import kernels as K, warmup
+warmup.compile_all()
 out = {}
 for name, f in vars(K).items():
     if hasattr(f, "overloads") and f.overloads:
