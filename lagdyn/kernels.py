@@ -1,4 +1,4 @@
-"""The compiled kernels of the fast path (numba), one per quantity, over chunks of LANES samples.
+"""The compiled kernels of the fast path (numba): short passes, over chunks of LANES samples.
 
 Layout: a robot's constants are one flat float64 array (`lagdyn.arrays`, fields at the named
 offsets below). The per-sample intermediates of one chunk live in one flat work array: a row of
@@ -73,7 +73,7 @@ BASE_ZERO, BASE_ZN = OW[0], _U(12 * LANES)      # Ω, Ω̇ of the base: 12 adjac
 N6, N9, N12 = _U(6 * LANES), _U(9 * LANES), _U(12 * LANES)
 HN = _U(3 * LANES)                              # h̄ (h̃): 3 adjacent slots
 
-# -- what `evaluate` computes (named flags, combined with |) --------------------------------
+# -- what the entries compute (named flags, combined with |) -------------------------------
 # `evaluate`:
 POSES = 1                  # ⁰A_i into mat (B, n, 16)
 MASS = 2                   # M into mat (B, n, n)
@@ -641,7 +641,7 @@ def evaluate_derived(flags, q, qd, tau, pack, w, mat, vec):
     (lagdyn.warmup), and a program that needs neither never compiles it."""
     B, n = q.shape
     inertia = (flags & INERTIA) != 0
-    no_acceleration = (flags & WITH_ACCELERATION) != 0       # False: τ is no q̈
+    accel = (flags & WITH_ACCELERATION) != 0     # False (the third state is τ), as a variable
     forward = (flags & FORWARD) != 0
     Mc = np.empty((LANES if forward else 0, n, n))
     bias = np.empty((LANES if forward else 0, n))
@@ -649,7 +649,7 @@ def evaluate_derived(flags, q, qd, tau, pack, w, mat, vec):
     for c0 in range(0, B, LANES):
         bc = min(LANES, B - c0)
         kinematics(q, c0, bc, pack, w, inertia)
-        _velocities(n, c0, bc, qd, tau, pack, w, no_acceleration)
+        _velocities(n, c0, bc, qd, tau, pack, w, accel)
         if flags & CORIOLIS_MATRIX:
             _coriolis_matrix_into(n, bc, pack, w, mat, c0)
         if forward:
