@@ -82,7 +82,28 @@ def _bad(robot, names, values):
 # -- the API ------------------------------------------------------------------------------
 _NO_MAT = np.empty((0, 0, 0))
 _NO_VEC = np.empty((0, 0, 0))
-_evaluate, _evaluate_q, _evaluate_qqq = K.evaluate, K.evaluate_q, K.evaluate_qqq
+
+
+class _Entry:
+    """A one-state kernel called through the compiled function of its one signature.
+
+    numba's dispatcher types every argument on each call (about 0.2 µs for five arrays); here
+    the state has been checked and the other arguments are lagdyn's own, so their types are
+    those of the first call, made through the dispatcher (which compiles or loads the kernel)."""
+    __slots__ = ("kernel", "call")
+
+    def __init__(self, kernel):
+        self.kernel, self.call = kernel, self._first
+
+    def _first(self, *args):
+        ok = self.kernel(*args)
+        if len(self.kernel.overloads) == 1:
+            self.call = next(iter(self.kernel.overloads.values())).entry_point
+        return ok
+
+
+_evaluate = K.evaluate
+_evaluate_q, _evaluate_qqq = _Entry(K.evaluate_q), _Entry(K.evaluate_qqq)
 
 
 def _of_q(c, robot, flags, q, shape):
@@ -92,13 +113,13 @@ def _of_q(c, robot, flags, q, shape):
         f = q.flags
         if f.c_contiguous and f.writeable:
             out = np.empty(shape)
-            if _evaluate_q(flags, q, c.pack, c.work, out):
+            if _evaluate_q.call(flags, q, c.pack, c.work, out):
                 return out
             raise _bad(robot, _Q, (q,))
     c, x = _one(robot, q, "q")
     if x.ndim == 1:
         out = np.empty(shape)
-        if not _evaluate_q(flags, x, c.pack, c.work, out):
+        if not _evaluate_q.call(flags, x, c.pack, c.work, out):
             raise _bad(robot, _Q, (x,))
         return out
     if flags == K.GRAVITY:                       # vec (1, B, n)
@@ -139,10 +160,10 @@ def _vector(robot, flags, names, values):
     q2, qd2 = xs[0], xs[1]
     third = xs[2] if len(xs) > 2 else qd2
     if single:                                   # one state: kernels.evaluate_qqq
-        out = np.empty((1, c.n))
-        if not _evaluate_qqq(flags, q2, qd2, third, c.pack, c.work, out):
+        out = np.empty(c.one)
+        if not _evaluate_qqq.call(flags, q2, qd2, third, c.pack, c.work, out):
             raise _bad(robot, names, xs)
-        return out[0]
+        return out
     out = np.empty((1,) + q2.shape)
     if not _evaluate(flags, q2, qd2, third, c.pack, c.work, _NO_MAT, out):
         raise _bad(robot, names, xs)

@@ -677,7 +677,7 @@ def evaluate_q(flags, q, pack, w, out):
 
 @kernel
 def evaluate_qqq(flags, q, qd, qdd, pack, w, out):
-    """`evaluate` for one state (q, q̇, q̈ or τ, each (n,)) of a vector quantity, into out (1, n)."""
+    """`evaluate` for one state (q, q̇, q̈, each (n,)) of a vector quantity, into out (n,)."""
     n = q.shape[0]
     return evaluate(flags, q.reshape((1, n)), qd.reshape((1, n)), qdd.reshape((1, n)), pack, w,
                     np.empty((0, 0, 0)), out.reshape((1, 1, n)))

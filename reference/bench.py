@@ -327,12 +327,15 @@ def chain(n: int, seed: int = 0) -> lagdyn.Robot:
 
 
 def scaling(sizes=(2, 4, 8, 16, 32, 64), literal_sizes=(2, 3, 4, 6, 8, 12, 16), batch=SCALING_BATCH, repeats=5,
-            routes=ROUTES, progress=None, skipped=None):
-    """Cost of M+C+G vs n on synthetic chains, and the exponent of each route: the slope of
-    log(cost) against log(n) over the larger half of the sizes it was measured on. A route that
-    cannot run on a chain is left out of both (rtb: a chain is built in memory, and rtb reads the
-    robot file itself), its reason on the first chain it skipped put in `skipped` when given."""
+            routes=ROUTES, progress=None, skipped=None, part="MCG", also=None):
+    """Cost of `part` (M+C+G by default) vs n on synthetic chains, and the exponent of each route:
+    the slope of log(cost) against log(n) over the larger half of the sizes it was measured on.
+    A route that cannot run on a chain is left out of both (rtb: a chain is built in memory, and
+    rtb reads the robot file itself), its reason on the first chain it skipped put in `skipped`
+    when given. `also` (a dict: part -> {}) receives the same for other parts, from the same
+    measurements (e.g. {"Cmat": {}}: the Christoffel C matrix, for the routes that have it)."""
     costs: dict = {r: {} for r in routes}
+    extra = {p: {r: {} for r in routes} for p in (also or {})}
     skipped = {} if skipped is None else skipped
     for n in sorted(set(sizes) | set(literal_sizes)):
         rs = [r for r in routes if n in (literal_sizes if r == "literal" else sizes)]
@@ -344,11 +347,21 @@ def scaling(sizes=(2, 4, 8, 16, 32, 64), literal_sizes=(2, 3, 4, 6, 8, 12, 16), 
         why: dict = {}
         res = measure(chain(n), batch=B, repeats=repeats, routes=rs, literal_samples=3, skipped=why)
         for r, parts in res.items():
-            costs[r][n] = parts["MCG"]
+            costs[r][n] = parts[part]
+            for p in extra:
+                if p in parts:
+                    extra[p][r][n] = parts[p]
         for r, reason in why.items():
             skipped.setdefault(r, reason)
         if progress:
             progress(n)
+    for p, by_route in extra.items():
+        also[p] = _fitted(by_route)
+    return _fitted(costs)
+
+
+def _fitted(costs: dict) -> tuple[dict, dict]:
+    """(costs without empty routes, route -> exponent fitted over the larger half of its sizes)."""
     costs = {r: by_n for r, by_n in costs.items() if by_n}
     exponents = {}
     for r, by_n in costs.items():

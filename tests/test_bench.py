@@ -119,6 +119,18 @@ def test_scaling_with_every_route_skips_rtb_on_the_chains():
     assert set(exponents) == set(costs) - {"literal"}     # one size: no slope
 
 
+def test_scaling_of_the_christoffel_matrix_comes_from_the_same_runs():
+    """`also={"Cmat": {}}`: the C matrix's costs and exponents, for the routes that compute it
+    (fast, Pinocchio from Python and native), beside M+C+G's."""
+    also: dict = {"Cmat": {}}
+    costs, _ = bench.scaling(sizes=(2, 4), literal_sizes=(), batch=50, repeats=1,
+                             routes=("fast", "pinocchio", "mujoco"), also=also)
+    cmat, exponents = also["Cmat"]
+    assert set(cmat) == {"fast", "pinocchio"} and set(costs) == {"fast", "pinocchio", "mujoco"}
+    assert all(by_n.keys() == {2, 4} and all(v > 0 for v in by_n.values()) for by_n in cmat.values())
+    assert set(exponents) == {"fast", "pinocchio"}
+
+
 def test_bench_command_runs_to_the_end(tmp_path, capsys):
     """`lagdyn bench` over the default robots, every route, the scaling sweep included: exit 0,
     and the JSON names rtb as skipped on URDF robots and on the chains, timed on course_rp."""
@@ -134,6 +146,7 @@ def test_bench_command_runs_to_the_end(tmp_path, capsys):
     assert "urdf" in data["robots"]["panda"]["skipped"]["rtb"] and "rtb" not in data["robots"]["panda"]["us_per_sample"]
     assert "reads the robot file as written" in data["scaling_skipped"]["rtb"]
     assert "rtb" not in data["scaling_us_per_sample"] and "fast" in data["scaling"]
+    assert "fast" in data["scaling_cmat"] and "mujoco" not in data["scaling_cmat_us_per_sample"]
     text = capsys.readouterr().out
     assert "rtb skipped on panda: rtb does not take urdf robots" in text
     assert "rtb skipped on the synthetic chains: rtb reads the robot file as written" in text

@@ -108,19 +108,27 @@ def _scaling(console, routes, batch, repeats) -> dict:
     cannot run on the chains (rtb: they are built in memory, with no robot file for it to read)
     is not a row; it is named below the table with the reason, and in "scaling_skipped"."""
     skipped: dict = {}
+    also: dict = {"Cmat": {}}
     with console.status("scaling sweep over synthetic chains…") as status:
-        costs, exps = bench.scaling(batch=batch, repeats=repeats, routes=routes, skipped=skipped, progress=lambda n:
-                                    status.update(f"scaling sweep over synthetic chains… n = {n} done"))
+        costs, exps = bench.scaling(batch=batch, repeats=repeats, routes=routes, skipped=skipped, also=also,
+                                    progress=lambda n: status.update(
+                                        f"scaling sweep over synthetic chains… n = {n} done"))
+    cmat_costs, cmat_exps = also["Cmat"]
     if costs:
-        console.print(_scaling_table(costs, exps))
+        console.print(_scaling_table(costs, exps, "M+C+G"))
+    if cmat_costs:
+        console.print(_scaling_table(cmat_costs, cmat_exps, "Christoffel C matrix"))
     for route, why in skipped.items():
         console.print(f"{route} skipped on the synthetic chains: {why}", highlight=False, soft_wrap=True)
     return {"scaling": exps, "scaling_skipped": skipped,
-            "scaling_us_per_sample": {r: {str(n): c for n, c in by_n.items()} for r, by_n in costs.items()}}
+            "scaling_us_per_sample": {r: {str(n): c for n, c in by_n.items()} for r, by_n in costs.items()},
+            "scaling_cmat": cmat_exps,
+            "scaling_cmat_us_per_sample": {r: {str(n): c for n, c in by_n.items()}
+                                           for r, by_n in cmat_costs.items()}}
 
 
-def _scaling_table(costs, exps) -> Table:
-    t = Table(title="M+C+G µs per sample on synthetic chains, and the fitted exponent")
+def _scaling_table(costs, exps, what) -> Table:
+    t = Table(title=f"{what} µs per sample on synthetic chains, and the fitted exponent")
     t.add_column("route")
     sizes = sorted({n for by_n in costs.values() for n in by_n})
     for n in sizes:
