@@ -476,7 +476,11 @@ def _inertia_times_omega(n, pack, w):
 
 @kernel
 def _qdot_times_composite(w, a, l, m):
-    """Row a's F̃ slots = top 3x4 block of Q̄̇_a J̃_l = [ŵ Σ̃ + v h̃ᵀ | ŵ h̃ + m̃ v], (w, v) = Q̄̇_a."""
+    """Row a's F̃ slots = top 3x4 block of Q̄̇_a J̃_l = [ŵ Σ̃ + v h̃ᵀ | ŵ h̃ + m̃ v], (w, v) = Q̄̇_a.
+
+    The arithmetic of `_inertia_times_omega` on other slots, written twice on purpose: slots
+    passed as arguments would be offsets LLVM cannot tell apart (no vector instructions) and,
+    as literals, a numba specialisation per call site."""
     xa = _U(a) * ROW
     src, dst = _U(l) * ROW + S_[0], xa + PA[0]
     for s in range(N9):                          # PA = J̃_l
