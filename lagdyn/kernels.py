@@ -73,6 +73,33 @@ BASE_ZERO, BASE_ZN = OW[0], _U(12 * LANES)      # Ω, Ω̇ of the base: 12 adjac
 N6, N9, N12 = _U(6 * LANES), _U(9 * LANES), _U(12 * LANES)
 HN = _U(3 * LANES)                              # h̄ (h̃): 3 adjacent slots
 
+# -- sin q, cos q of a revolute joint, over the lanes (`kinematics`) ------------------------
+SINCOS = """sin q and cos q as fdlibm computes them, in arithmetic LLVM can join over the lanes.
+
+k = the integer nearest q·2/π (adding and removing 1.5·2^52 rounds to nearest); r = q − k·π/2
+as hi + lo by a 3-part Cody–Waite reduction: π/2 = P1 + P2 + P3 + P3t, P1..P3 of 33 bits, so
+k·P1, k·P2, k·P3 are exact for |k| ≤ 2^20, q − k·P1 is exact (Sterbenz), and the two further
+subtractions keep their rounding errors (two-sum); r is then good to far more than 53 bits.
+sin r, cos r: fdlibm's __kernel_sin and __kernel_cos (degree 13 and 14 minimax polynomials on
+[−π/4, π/4], error < 2^-58, the tail lo folded in), then swapped and negated by k mod 4;
+sin q = q for |q| < 2^-27 (correctly rounded, and sin(−0) = −0). Error < 1 ulp (as fdlibm's
+sin and cos; 0.76 ulp the largest found), so within 1 ulp of libm's, for |q| ≤ SINCOS_BOUND =
+2^20·π/2, where the reduction is exact (|k| ≤ 2^20); beyond it a second, rarely taken pass over
+the lanes calls libm (np.cos, np.sin), so that any finite q is as exact as libm makes it.
+The arithmetic is written in the order that keeps it exact: fastmath stays off."""
+_INV_PIO2 = 6.36619772367581382433e-01      # 2/π, 53 bits
+_RINT = 6755399441055744.0                  # 1.5·2^52: x + _RINT − _RINT = x rounded to an integer
+_PIO2_1 = 1.57079632673412561417e+00        # first 33 bits of π/2
+_PIO2_2 = 6.07710050630396597660e-11        # second 33 bits
+_PIO2_3 = 2.02226624871116645580e-21        # third 33 bits
+_PIO2_3T = 8.47842766036889956997e-32       # π/2 − (P1 + P2 + P3), rounded
+SINCOS_BOUND = 1647099.3291652855           # 2^20·π/2, rounded down
+_TINY = 2.0 ** -27
+_S1, _S2, _S3 = -1.66666666666666324348e-01, 8.33333333332248946124e-03, -1.98412698298579493134e-04
+_S4, _S5, _S6 = 2.75573137070700676789e-06, -2.50507602534068634195e-08, 1.58969099521155010221e-10
+_C1, _C2, _C3 = 4.16666666666666019037e-02, -1.38888888888741095749e-03, 2.48015872894767294178e-05
+_C4, _C5, _C6 = -2.75573143513906633035e-07, 2.08757232129817482790e-09, -1.13596475577881948265e-11
+
 # -- what the entries compute (named flags, combined with |) -------------------------------
 # `evaluate`:
 POSES = 1                  # ⁰A_i into mat (B, n, 16)
@@ -116,19 +143,61 @@ def kinematics(q, c0, bc, pack, w, inertia):
     F_i = F_p · C_i · exp(q_i e_z); Q̄_i = F_i's z axis through its origin (or Ad(F_p) Q_i);
     J̄_i = F_i J_i F_iᵀ: Σ̄ = R Σ Rᵀ + p h̄ᵀ + h̄ pᵀ − m p pᵀ with h̄ = R h + m p; J̃ by subtree sums."""
     n = int(pack[0])
+    for i in range(n):                           # q (0 past the batch), in a pass of its own: a
+        for b in range(LANES):                   # vector read just after scalar stores waits
+            w[_U(i) * ROW + _U(b) + DQ] = q[c0 + b, i] if b < bc else 0.0
+    for i in range(n):                           # every joint's cos q, sin q, before the joints'
+        xi = _U(i) * ROW                         # frames: these chains are independent, and
+        rv = pack[HEAD + i * RECORD + REVOLUTE]  # overlap in the processor
+        if rv > 0.5:                             # cos q, sin q, 0 (see SINCOS)
+            for b in range(LANE):
+                x = xi + b
+                t = w[x + DQ]
+                k = (t * _INV_PIO2 + _RINT) - _RINT              # nearest integer to q·2/π
+                a = t - k * _PIO2_1                              # exact, |k| ≤ 2^20
+                u = k * _PIO2_2
+                s = a - u                                        # s + e1 = a − u exactly
+                v = s - a
+                e1 = (a - (s - v)) - (u + v)
+                u = k * _PIO2_3
+                y = s - u                                        # y + e2 = s − u exactly
+                v = y - s
+                e2 = (s - (y - v)) - (u + v)
+                lo = (e1 + e2) - k * _PIO2_3T
+                hi = y + lo                                      # r = hi + lo, |r| ≲ π/4
+                lo = lo - (hi - y)
+                z = hi * hi
+                zz = z * z
+                pr = _S2 + z * (_S3 + z * _S4) + z * zz * (_S5 + z * _S6)
+                v = z * hi
+                sr = hi - ((z * (0.5 * lo - v * pr) - lo) - v * _S1)       # sin r
+                pr = z * (_C1 + z * (_C2 + z * _C3)) + zz * zz * (_C4 + z * (_C5 + z * _C6))
+                hz = 0.5 * z
+                c = 1.0 - hz
+                cr = c + (((1.0 - c) - hz) + (z * pr - hi * lo))           # cos r
+                sr = t if abs(t) < _TINY else sr                 # sin q = q rounded; sin(−0) = −0
+                j = k - 4.0 * np.floor(0.25 * k)                 # k mod 4
+                odd = (j == 1.0) | (j == 3.0)
+                ps = cr if odd else sr
+                pc = sr if odd else cr
+                w[x + SIN] = -ps if j >= 2.0 else ps
+                w[x + COS] = -pc if (j == 1.0) | (j == 2.0) else pc
+                w[x + DQ] = 0.0
+            for b in range(LANES):               # rare: |q| beyond the exact reduction (apart:
+                if b < bc:                       # a branch above would keep the lanes apart)
+                    t = q[c0 + b, i]
+                    if abs(t) > SINCOS_BOUND:
+                        u = xi + _U(b)
+                        w[u + COS], w[u + SIN] = np.cos(t), np.sin(t)
+        else:                                    # 1, 0, q
+            for b in range(LANE):
+                w[xi + b + COS], w[xi + b + SIN] = 1.0, 0.0
     for i in range(n):
         r = HEAD + i * RECORD
         p = int(pack[r + PARENT])
         xi = _U(i) * ROW
         rv = pack[r + REVOLUTE]
         pv = 1.0 - rv
-        for b in range(LANES):                   # cos q, sin q, 0 or 1, 0, q; q = 0 past the batch
-            t = q[c0 + b, i] if b < bc else 0.0
-            u = xi + _U(b)
-            if rv > 0.5:
-                w[u + COS], w[u + SIN], w[u + DQ] = (np.cos(t), np.sin(t), 0.0) if b < bc else (1.0, 0.0, 0.0)
-            else:
-                w[u + COS], w[u + SIN], w[u + DQ] = 1.0, 0.0, t
         src, dst = _U(p if p >= 0 else n) * ROW + FR[0], xi + PA[0]
         for s in range(N12):                     # PA = F_p
             w[dst + s] = w[src + s]
