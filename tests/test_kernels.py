@@ -24,9 +24,14 @@ def pendulum():
 
 
 def _cos_sin(robot, q):
-    """cos q and sin q as the fast path computes them: the pose of the pendulum's link."""
-    A = robot.forward_kinematics(np.asarray(q, float)[:, None])
-    return A[:, 0, 0, 0], A[:, 0, 1, 0]
+    """cos q and sin q as the fast path computes them: the pose of the pendulum's link
+    (in batches of 2^16, so that the poses of millions of arguments are never all held)."""
+    q = np.asarray(q, float)
+    c, s = np.empty_like(q), np.empty_like(q)
+    for i in range(0, len(q), 2 ** 16):
+        A = robot.forward_kinematics(q[i:i + 2 ** 16, None])
+        c[i:i + 2 ** 16], s[i:i + 2 ** 16] = A[:, 0, 0, 0], A[:, 0, 1, 0]
+    return c, s
 
 
 def _within_one_ulp(robot, q):
