@@ -56,9 +56,13 @@ def compile_all(part: str = "") -> None:
     types the API passes: the batch kernel first, then, after a line on stdout saying it is
     cached, the one-state entries."""
     r = load("course_rp")
-    if part == "derived":      # its own kernels first, with the types evaluate_derived passes;
-        c = arrays.of(r)       # the shared ones are by then cached by the "model" process
-        n, one = r.dof, np.ones(r.dof)
+    if part in ("", "derived"):
+        # the velocity pass (which `evaluate` needs too) and evaluate_derived's own kernels
+        # first, with the argument types the entries pass: the "model" process finds the former
+        # cached when it gets there, and has by then cached the kinematics for this one
+        c = arrays.of(r)
+        n, one, states = r.dof, np.ones(r.dof), np.zeros((1, r.dof))
+        K._velocities(n, 0, 1, states, states, c.pack, c.work, False)
         K._coriolis_matrix_into(n, 1, c.pack, c.work, np.zeros((1, n, n)), 0)
         K._cholesky_solve(np.eye(n), one, one, np.zeros(n))
     for x in (np.zeros((2, r.dof)), np.zeros(r.dof)):
