@@ -97,8 +97,9 @@ class _Entry:
 
     def _first(self, *args):
         ok = self.kernel(*args)
-        if len(self.kernel.overloads) == 1:
-            self.call = next(iter(self.kernel.overloads.values())).entry_point
+        compiled = getattr(self.kernel, "overloads", {})        # none under NUMBA_DISABLE_JIT
+        if len(compiled) == 1:
+            self.call = next(iter(compiled.values())).entry_point
         return ok
 
 

@@ -132,6 +132,24 @@ def test_a_first_run_compiles_in_the_background_and_says_so_once(tmp_path):
     assert not _processes_with(env["NUMBA_CACHE_DIR"].encode())
 
 
+def test_the_kernels_run_as_plain_python_too():
+    """NUMBA_DISABLE_JIT=1 (numba's debugging mode) runs the kernels' source as Python: the same
+    numbers as the compiled kernels, for one state and a batch, every entry."""
+    code = ("import json, numpy as np, lagdyn; r = lagdyn.load('course_rp'); "
+            "q = np.array([[0.3, 0.2], [-1.1, 0.4]]); v = np.array([0.5, -0.7]); "
+            "out = [r.mass_matrix(q[0]), r.gravity(q), r.inverse_dynamics(q[1], v, v), "
+            "r.forward_dynamics(q, q, q), r.coriolis_matrix(q[0], v), r.forward_kinematics(q[1])]; "
+            "print(json.dumps([x.tolist() for x in out]))")
+    runs = []
+    for jit_off in ("1", "0"):
+        env = {**os.environ, "NUMBA_DISABLE_JIT": jit_off}
+        res = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=300)
+        assert res.returncode == 0, res.stderr[-2000:]
+        runs.append(json.loads(res.stdout.splitlines()[-1]))
+    for a, b in zip(*runs):
+        np.testing.assert_allclose(a, b, rtol=1e-13, atol=1e-13)
+
+
 def _processes_with(text: bytes) -> list[int]:
     """Processes whose environment contains `text`."""
     found = []
