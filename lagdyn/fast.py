@@ -110,7 +110,8 @@ _evaluate_q, _evaluate_qqq = _Entry(K.evaluate_q), _Entry(K.evaluate_qqq)
 def _of_q(c, robot, flags, q, shape):
     """The quantity of q alone named by `flags`, `shape` per state: one state through
     kernels.evaluate_q (fewer arguments to pass), a batch through kernels.evaluate."""
-    if type(q) is np.ndarray and q.dtype is _F64 and q.shape == c.one:     # one state, as given
+    # one state, as given: _one's check written out here (a call less, 0.2 µs of a 1.8 µs call)
+    if type(q) is np.ndarray and q.dtype is _F64 and q.shape == c.one:
         f = q.flags
         if f.c_contiguous and f.writeable:
             out = np.empty(shape)

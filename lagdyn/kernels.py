@@ -67,11 +67,10 @@ PA = _slot(86, 18)         # numbers of another row (the parent's, ...) copied i
 SLOTS = 104
 LANE = _U(LANES)
 ROW = _U(SLOTS * LANES)
-JBAR, JSUM, JN = SL[0], S_[0], _U(9 * LANES)    # J̄ and J̃ are 9 adjacent slots each (Σ then h)
-FSUM, KSUM, FN = FF[0], KK[0], _U(12 * LANES)   # F̃ and K̃ are 12 adjacent slots each
-BASE_ZERO, BASE_ZN = OW[0], _U(12 * LANES)      # Ω, Ω̇ of the base: 12 adjacent slots, 0
-N6, N9, N12 = _U(6 * LANES), _U(9 * LANES), _U(12 * LANES)
-HN = _U(3 * LANES)                              # h̄ (h̃): 3 adjacent slots
+N3, N6, N9, N12 = _U(3 * LANES), _U(6 * LANES), _U(9 * LANES), _U(12 * LANES)   # k slots' numbers
+JBAR, JSUM = SL[0], S_[0]      # J̄ and J̃: 9 adjacent slots each (Σ then h; h̄, h̃ the last 3)
+FSUM, KSUM = FF[0], KK[0]      # F̃ and K̃: 12 adjacent slots each
+BASE_ZERO = OW[0]              # Ω, Ω̇ of the base: 12 adjacent slots, 0
 
 # -- sin q, cos q of a revolute joint, over the lanes (`kinematics`) ------------------------
 SINCOS = """sin q and cos q as fdlibm computes them, in arithmetic LLVM can join over the lanes.
@@ -128,11 +127,11 @@ def work(n: int) -> np.ndarray:
 def _base(n, w):
     """The base row: F = 1 (R = 1, p = 0), Ω = Ω̇ = 0."""
     x = _U(n) * ROW
-    for s in range(_U(12 * LANES)):
+    for s in range(N12):                         # F = 0, then its diagonal 1
         w[x + s] = 0.0
     for b in range(LANE):
         w[x + b + FR[0]] = w[x + b + FR[4]] = w[x + b + FR[8]] = 1.0
-    for s in range(BASE_ZN):
+    for s in range(N12):
         w[x + BASE_ZERO + s] = 0.0
 
 
@@ -306,20 +305,20 @@ def _composite(n, pack, w, inertia):
     for i in range(n):
         xi = _U(i) * ROW
         if inertia:
-            for s in range(JN):
+            for s in range(N9):
                 w[xi + JSUM + s] = w[xi + JBAR + s]
         else:                                    # h̄ alone
-            for s in range(HN):
+            for s in range(N3):
                 w[xi + H_[0] + s] = w[xi + HL[0] + s]
     for i in range(n - 1, -1, -1):
         p = int(pack[HEAD + i * RECORD + PARENT])
         if p >= 0:
             xi, xp = _U(i) * ROW, _U(p) * ROW
             if inertia:
-                for s in range(JN):
+                for s in range(N9):
                     w[xp + JSUM + s] += w[xi + JSUM + s]
             else:
-                for s in range(HN):
+                for s in range(N3):
                     w[xp + H_[0] + s] += w[xi + H_[0] + s]
 
 
@@ -478,7 +477,7 @@ def _forces(n, pack, w):
         p = int(pack[HEAD + i * RECORD + PARENT])
         if p >= 0:
             xi, xp = _U(i) * ROW, _U(p) * ROW
-            for s in range(FN):
+            for s in range(N12):
                 w[xp + FSUM + s] += w[xi + FSUM + s]
     for i in range(n):
         xi = _U(i) * ROW
@@ -539,7 +538,7 @@ def _inertia_times_omega(n, pack, w):
         p = int(pack[HEAD + i * RECORD + PARENT])
         if p >= 0:
             xi, xp = _U(i) * ROW, _U(p) * ROW
-            for s in range(FN):
+            for s in range(N12):
                 w[xp + KSUM + s] += w[xi + KSUM + s]
 
 
