@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import jit, kernels as K
+from . import jit, kernels as K, one_state
 from . import transforms as tf
 
 CACHE_KEY = "_compiled"
@@ -89,14 +89,16 @@ def build(robot) -> np.ndarray:
 
 class Compiled:
     """What the kernels read of one robot: its size and result shapes, its constants,
-    and the work array they compute in (kernels.work), so that a call allocates nothing."""
-    __slots__ = ("n", "one", "row", "square", "pack", "work")
+    and the work arrays they compute in (kernels.work for batches, one_state.work for one
+    state), so that a call allocates only its result."""
+    __slots__ = ("n", "one", "row", "square", "pack", "work", "work_one")
 
     def __init__(self, robot):
         n = self.n = robot.dof
         self.one, self.row, self.square = (n,), (1, n), (n, n)     # shapes of one state's results
         self.pack = build(robot)
         self.work = K.work(robot.dof)
+        self.work_one = one_state.work(robot.dof)
 
 
 def of(robot) -> Compiled:

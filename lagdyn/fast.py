@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import arrays, kernels as K, states
+from . import arrays, kernels as K, one_state as O, states
 
 _F64 = np.dtype(np.float64)
 _KEY = arrays.CACHE_KEY
@@ -85,89 +85,104 @@ _NO_VEC = np.empty((0, 0, 0))
 
 
 class _Entry:
-    """A one-state kernel called through the compiled function of its one signature.
+    """A one-state kernel (lagdyn.one_state) called through the compiled function of its one
+    signature, compiled (or loaded from numba's cache) on the first call.
 
     numba's dispatcher types every argument on each call (about 0.2 µs for five arrays); here
-    the state has been checked and the other arguments are lagdyn's own, so their types are
-    those of the first call, made through the dispatcher (which compiles or loads the kernel)."""
-    __slots__ = ("kernel", "call")
+    each state has been checked to be a float64 ndarray of the robot's shape (the signature
+    takes any strides and writability) and the other arguments are lagdyn's own."""
+    __slots__ = ("kernel", "signature", "call")
 
-    def __init__(self, kernel):
-        self.kernel, self.call = kernel, self._first
+    def __init__(self, kernel, signature):
+        self.kernel, self.signature, self.call = kernel, signature, self._first
 
     def _first(self, *args):
-        ok = self.kernel(*args)
-        compiled = getattr(self.kernel, "overloads", {})        # none under NUMBA_DISABLE_JIT
-        if len(compiled) == 1:
-            self.call = next(iter(compiled.values())).entry_point
-        return ok
+        compile_ = getattr(self.kernel, "compile", None)        # none under NUMBA_DISABLE_JIT
+        self.call = self.kernel if compile_ is None else compile_(self.signature)
+        return self.call(*args)
 
 
 _evaluate = K.evaluate
-_evaluate_q, _evaluate_qqq = _Entry(K.evaluate_q), _Entry(K.evaluate_qqq)
+_one_mass, _one_gravity, _one_coriolis, _one_tau, _one_qdd = (
+    _Entry(getattr(O, k), O.SIGNATURES[k])
+    for k in ("mass", "gravity", "coriolis", "inverse_dynamics", "forward_dynamics"))
 
 
-def _of_q(c, robot, flags, q, shape):
-    """The quantity of q alone named by `flags`, `shape` per state: one state through
-    kernels.evaluate_q (fewer arguments to pass), a batch through kernels.evaluate."""
-    # one state, as given: _one's check written out here (a call less, 0.2 µs of a 1.8 µs call)
-    if type(q) is np.ndarray and q.dtype is _F64 and q.shape == c.one:
-        f = q.flags
-        if f.c_contiguous and f.writeable:
-            out = np.empty(shape)
-            if _evaluate_q.call(flags, q, c.pack, c.work, out):
-                return out
-            raise _bad(robot, _Q, (q,))
-    c, x = _one(robot, q, "q")
-    if x.ndim == 1:
-        out = np.empty(shape)
-        if not _evaluate_q.call(flags, x, c.pack, c.work, out):
-            raise _bad(robot, _Q, (x,))
-        return out
+def _of_q(c, robot, flags, x, shape):
+    """The quantity of q named by `flags` (POSES, MASS or GRAVITY) through kernels.evaluate,
+    `shape` per state, for x of shape (n,) or (B, n) (as _one returns it)."""
+    B = 1 if x.ndim == 1 else x.shape[0]
+    x2 = x.reshape(B, c.n)
     if flags == K.GRAVITY:                       # vec (1, B, n)
-        out = np.empty((1, x.shape[0], c.n))
-        ok = _evaluate(flags, x, x, x, c.pack, c.work, _NO_MAT, out)
+        out = np.empty((1, B, c.n))
+        ok = _evaluate(flags, x2, x2, x2, c.pack, c.work, _NO_MAT, out)
+        out = out[0]
     else:
-        out = np.empty((x.shape[0],) + shape)
-        ok = _evaluate(flags, x, x, x, c.pack, c.work, out, _NO_VEC)
+        out = np.empty((B,) + shape)
+        ok = _evaluate(flags, x2, x2, x2, c.pack, c.work, out, _NO_VEC)
     if not ok:
         raise _bad(robot, _Q, (x,))
-    return out
+    return out[0] if x.ndim == 1 else out
 
+
+# The public functions test first for the common call, states that are float64 ndarrays of
+# shape (n,) (any strides: the one-state kernels take them as they are), written out in each:
+# a helper would add a call's cost to calls that take about 1 µs.
 
 def link_poses(robot, q):
     """⁰A_i for every link: (n, 4, 4), or (B, n, 4, 4) for q of shape (B, n)."""
-    c = robot.__dict__.get(_KEY) or arrays.of(robot)
-    A = _of_q(c, robot, K.POSES, q, (c.n, 16))
+    c, x = _one(robot, q, "q")
+    A = _of_q(c, robot, K.POSES, x, (c.n, 16))
     return A.reshape(A.shape[:-2] + (c.n, 4, 4))
 
 
 def mass_matrix(robot, q):
     """M(q), (n, n) or (B, n, n): m_ij = Σ_k Tr(U_kj J_k U_kiᵀ) = Tr(Q̄_j J̃_i Q̄_iᵀ)."""
     c = robot.__dict__.get(_KEY) or arrays.of(robot)
-    return _of_q(c, robot, K.MASS, q, c.square)
+    if not (type(q) is np.ndarray and q.dtype is _F64 and q.shape == c.one):
+        c, q = _one(robot, q, "q")               # converted, or a batch
+        if q.ndim == 2:
+            return _of_q(c, robot, K.MASS, q, c.square)
+    M = np.empty(c.square)
+    if _one_mass.call(q, c.pack, c.work_one, M):
+        return M
+    raise _bad(robot, _Q, (q,))
 
 
 def gravity(robot, q):
     """G(q) = ∂U/∂q, (n,) or (B, n): G_i = Σ_j −m_j g U_ji ʲr_j = −g · Q̄_i J̃_i e₄."""
     c = robot.__dict__.get(_KEY) or arrays.of(robot)
-    return _of_q(c, robot, K.GRAVITY, q, c.row)[0]      # (1, n) or (1, B, n)
+    if not (type(q) is np.ndarray and q.dtype is _F64 and q.shape == c.one):
+        c, q = _one(robot, q, "q")
+        if q.ndim == 2:
+            return _of_q(c, robot, K.GRAVITY, q, c.row)
+    G = np.empty(c.one)
+    if _one_gravity.call(q, c.pack, c.work_one, G):
+        return G
+    raise _bad(robot, _Q, (q,))
 
 
 _Q, _QQD, _QQDQDD, _QQDTAU = ("q",), ("q", "qd"), ("q", "qd", "qdd"), ("q", "qd", "tau")
 
 
-def _vector(robot, flags, names, values):
+def _vector(robot, flags, names, values, entry):
+    """A vector quantity of two or three states (kernels' flags; `entry` the one-state kernel
+    for it), each (n,) or (B, n), or anything lagdyn.states converts."""
     c, xs, single = _many(robot, names, values)
     q2, qd2 = xs[0], xs[1]
     third = xs[2] if len(xs) > 2 else qd2
-    if single:                                   # one state: kernels.evaluate_qqq
+    if single:
         out = np.empty(c.one)
-        if not _evaluate_qqq.call(flags, q2, qd2, third, c.pack, c.work, out):
+        if not entry.call(*xs, c.pack, c.work_one, out):
             raise _bad(robot, names, xs)
         return out
-    out = np.empty((1,) + q2.shape)
-    if not _evaluate(flags, q2, qd2, third, c.pack, c.work, _NO_MAT, out):
+    if flags == K.FORWARD:
+        out = np.empty((1,) + q2.shape)
+        ok = K.evaluate_derived(flags, q2, qd2, third, c.pack, c.work, _NO_MAT, out)
+    else:
+        out = np.empty((1,) + q2.shape)
+        ok = _evaluate(flags, q2, qd2, third, c.pack, c.work, _NO_MAT, out)
+    if not ok:
         raise _bad(robot, names, xs)
     return out[0]
 
@@ -177,24 +192,39 @@ _TAU = K.FORCES | K.WITH_ACCELERATION | K.WITH_GRAVITY
 
 def coriolis(robot, q, qd):
     """C(q, q̇) = Σ_k Σ_m h_ikm q̇_k q̇_m, the Coriolis and centrifugal vector, (n,) or (B, n)."""
-    return _vector(robot, K.FORCES, _QQD, (q, qd))
+    c = robot.__dict__.get(_KEY) or arrays.of(robot)
+    if (type(q) is type(qd) is np.ndarray and q.dtype is qd.dtype is _F64
+            and q.shape == qd.shape == c.one):
+        out = np.empty(c.one)
+        if _one_coriolis.call(q, qd, c.pack, c.work_one, out):
+            return out
+        raise _bad(robot, _QQD, (q, qd))
+    return _vector(robot, K.FORCES, _QQD, (q, qd), _one_coriolis)
 
 
 def inverse_dynamics(robot, q, qd, qdd):
     """τ = M(q) q̈ + C(q, q̇) + G(q), (n,) or (B, n), in one pass."""
-    return _vector(robot, _TAU, _QQDQDD, (q, qd, qdd))
+    c = robot.__dict__.get(_KEY) or arrays.of(robot)
+    if (type(q) is type(qd) is type(qdd) is np.ndarray and q.dtype is qd.dtype is qdd.dtype is _F64
+            and q.shape == qd.shape == qdd.shape == c.one):
+        out = np.empty(c.one)
+        if _one_tau.call(q, qd, qdd, c.pack, c.work_one, out):
+            return out
+        raise _bad(robot, _QQDQDD, (q, qd, qdd))
+    return _vector(robot, _TAU, _QQDQDD, (q, qd, qdd), _one_tau)
 
 
 def forward_dynamics(robot, q, qd, tau):
     """q̈ = M(q)⁻¹ (τ − C(q, q̇) − G(q)), (n,) or (B, n) (Cholesky per sample; pivoting where M is
     not positive definite)."""
-    c, (q2, qd2, tau2), single = _many(robot, _QQDTAU, (q, qd, tau))
-    if single:
-        q2, qd2, tau2 = q2[None], qd2[None], tau2[None]
-    out = np.empty((1,) + q2.shape)
-    if not K.evaluate_derived(K.FORWARD, q2, qd2, tau2, c.pack, c.work, _NO_MAT, out):
-        raise _bad(robot, _QQDTAU, (q2, qd2, tau2))
-    return out[0, 0] if single else out[0]
+    c = robot.__dict__.get(_KEY) or arrays.of(robot)
+    if (type(q) is type(qd) is type(tau) is np.ndarray and q.dtype is qd.dtype is tau.dtype is _F64
+            and q.shape == qd.shape == tau.shape == c.one):
+        out = np.empty(c.one)
+        if _one_qdd.call(q, qd, tau, c.pack, c.work_one, out):
+            return out
+        raise _bad(robot, _QQDTAU, (q, qd, tau))
+    return _vector(robot, K.FORWARD, _QQDTAU, (q, qd, tau), _one_qdd)
 
 
 def mcg(robot, q, qd):

@@ -145,9 +145,14 @@ def stop() -> None:
         p.wait()
 
 
-def kernel(f):
-    """numba.njit(cache=True) without fastmath: results must equal the literal path's."""
-    return numba.njit(cache=True, fastmath=False, error_model="numpy")(f)
+def kernel(f=None, *, inline: bool = False):
+    """numba.njit(cache=True) without fastmath: results must equal the literal path's.
+    inline: numba inlines the function into each caller (a per-joint step, whose call would
+    cost more than its arithmetic: array arguments are reference-counted on every call)."""
+    if f is None:
+        return lambda g: kernel(g, inline=inline)
+    return numba.njit(cache=True, fastmath=False, error_model="numpy",
+                      inline="always" if inline else "never")(f)
 
 
 _choose_cache()

@@ -113,6 +113,41 @@ FORWARD = 128              # q̈ = M⁻¹ (τ − C − G) into vec[0], τ the t
 INERTIA = MASS | FORCES | CORIOLIS_MATRIX | FORWARD     # what needs the Σ̄ of each link
 
 
+@kernel(inline=True)
+def sincos(t):
+    """(sin t, cos t) for |t| ≤ SINCOS_BOUND (see SINCOS): inlined where it is called, so that
+    the batch kernels join it over the lanes and the one-state kernels (lagdyn.one_state) give
+    the same numbers, bit for bit."""
+    k = (t * _INV_PIO2 + _RINT) - _RINT              # nearest integer to q·2/π
+    a = t - k * _PIO2_1                              # exact, |k| ≤ 2^20
+    u = k * _PIO2_2
+    s = a - u                                        # s + e1 = a − u exactly
+    v = s - a
+    e1 = (a - (s - v)) - (u + v)
+    u = k * _PIO2_3
+    y = s - u                                        # y + e2 = s − u exactly
+    v = y - s
+    e2 = (s - (y - v)) - (u + v)
+    lo = (e1 + e2) - k * _PIO2_3T
+    hi = y + lo                                      # r = hi + lo, |r| ≲ π/4
+    lo = lo - (hi - y)
+    z = hi * hi
+    zz = z * z
+    pr = _S2 + z * (_S3 + z * _S4) + z * zz * (_S5 + z * _S6)
+    v = z * hi
+    sr = hi - ((z * (0.5 * lo - v * pr) - lo) - v * _S1)       # sin r
+    pr = z * (_C1 + z * (_C2 + z * _C3)) + zz * zz * (_C4 + z * (_C5 + z * _C6))
+    hz = 0.5 * z
+    c = 1.0 - hz
+    cr = c + (((1.0 - c) - hz) + (z * pr - hi * lo))           # cos r
+    sr = t if abs(t) < _TINY else sr                 # sin q = q rounded; sin(−0) = −0
+    j = k - 4.0 * np.floor(0.25 * k)                 # k mod 4
+    odd = (j == 1.0) | (j == 3.0)
+    ps = cr if odd else sr
+    pc = sr if odd else cr
+    return (-ps if j >= 2.0 else ps), (-pc if (j == 1.0) | (j == 2.0) else pc)
+
+
 def work(n: int) -> np.ndarray:
     """A work array for a robot of n joints, its base row set (`_base`).
 
@@ -152,35 +187,7 @@ def kinematics(q, c0, bc, pack, w, inertia):
             for b in range(LANE):
                 x = xi + b
                 t = w[x + DQ]
-                k = (t * _INV_PIO2 + _RINT) - _RINT              # nearest integer to q·2/π
-                a = t - k * _PIO2_1                              # exact, |k| ≤ 2^20
-                u = k * _PIO2_2
-                s = a - u                                        # s + e1 = a − u exactly
-                v = s - a
-                e1 = (a - (s - v)) - (u + v)
-                u = k * _PIO2_3
-                y = s - u                                        # y + e2 = s − u exactly
-                v = y - s
-                e2 = (s - (y - v)) - (u + v)
-                lo = (e1 + e2) - k * _PIO2_3T
-                hi = y + lo                                      # r = hi + lo, |r| ≲ π/4
-                lo = lo - (hi - y)
-                z = hi * hi
-                zz = z * z
-                pr = _S2 + z * (_S3 + z * _S4) + z * zz * (_S5 + z * _S6)
-                v = z * hi
-                sr = hi - ((z * (0.5 * lo - v * pr) - lo) - v * _S1)       # sin r
-                pr = z * (_C1 + z * (_C2 + z * _C3)) + zz * zz * (_C4 + z * (_C5 + z * _C6))
-                hz = 0.5 * z
-                c = 1.0 - hz
-                cr = c + (((1.0 - c) - hz) + (z * pr - hi * lo))           # cos r
-                sr = t if abs(t) < _TINY else sr                 # sin q = q rounded; sin(−0) = −0
-                j = k - 4.0 * np.floor(0.25 * k)                 # k mod 4
-                odd = (j == 1.0) | (j == 3.0)
-                ps = cr if odd else sr
-                pc = sr if odd else cr
-                w[x + SIN] = -ps if j >= 2.0 else ps
-                w[x + COS] = -pc if (j == 1.0) | (j == 2.0) else pc
+                w[x + SIN], w[x + COS] = sincos(t)
                 w[x + DQ] = 0.0
             for b in range(LANES):               # rare: |q| beyond the exact reduction (apart:
                 if b < bc:                       # a branch above would keep the lanes apart)
@@ -732,27 +739,6 @@ def evaluate_derived(flags, q, qd, tau, pack, w, mat, vec):
             for b in range(bc):
                 _cholesky_solve(Mc[b], tau[c0 + b], bias[b], vec[0, c0 + b])
     return _finite(q) and _finite(qd) and (not forward or _finite(tau))
-
-
-@kernel
-def evaluate_q(flags, q, pack, w, out):
-    """`evaluate` for one state q (n,) of a quantity of q alone: ⁰A_i into out (n, 16) (POSES),
-    M into out (n, n) (MASS) or G into out (1, n) (GRAVITY). Four arguments instead of seven:
-    a numba call costs about 60 ns per array argument, a good part of a one-state call."""
-    n = q.shape[0]
-    q2 = q.reshape((1, n))
-    none = np.empty((0, 0, 0))
-    if flags & GRAVITY:
-        return evaluate(flags, q2, q2, q2, pack, w, none, out.reshape((1, 1, n)))
-    return evaluate(flags, q2, q2, q2, pack, w, out.reshape((1, out.shape[0], out.shape[1])), none)
-
-
-@kernel
-def evaluate_qqq(flags, q, qd, qdd, pack, w, out):
-    """`evaluate` for one state (q, q̇, q̈, each (n,)) of a vector quantity, into out (n,)."""
-    n = q.shape[0]
-    return evaluate(flags, q.reshape((1, n)), qd.reshape((1, n)), qdd.reshape((1, n)), pack, w,
-                    np.empty((0, 0, 0)), out.reshape((1, 1, n)))
 
 
 @kernel

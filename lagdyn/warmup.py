@@ -69,6 +69,8 @@ def compile_all(part: str = "") -> None:
         if part in ("", "model"):
             r.forward_kinematics(x), r.mass_matrix(x), r.gravity(x), r.coriolis(x, x)
             r.inverse_dynamics(x, x, x)
+            if x.ndim == 1:
+                r.forward_dynamics(x, x, x)
         if part in ("", "derived") and x.ndim == 2:
             r.coriolis_matrix(x, x), r.forward_dynamics(x, x, x)
         print("compiled", x.ndim, flush=True)

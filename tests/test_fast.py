@@ -85,14 +85,16 @@ def test_one_signature_whatever_the_input_arrays(load):
 
 _KERNELS_REPORT = """
 import json, re
-from lagdyn import kernels as K, warmup
+from lagdyn import kernels as K, one_state as O, warmup
 warmup.compile_all()
 out = {}
-for name, f in vars(K).items():
-    if hasattr(f, "overloads") and f.overloads:
-        asm = next(iter(f.inspect_asm().values()))
-        out[name] = [len(f.overloads), len(re.findall(r"\\bv\\w+pd\\b", asm)),
-                     len(re.findall(r"\\bv\\w+sd\\b", asm))]
+for module in (K, O):
+    for name, f in vars(module).items():
+        if getattr(f, "__module__", "") == module.__name__ and getattr(f, "overloads", None):
+            asm = next(iter(f.inspect_asm().values()))
+            out[module.__name__.split(".")[1] + "." + name] = [
+                len(f.overloads), len(re.findall(r"\\bv\\w+pd\\b", asm)),
+                len(re.findall(r"\\bv\\w+sd\\b", asm))]
 print(json.dumps(out))
 """
 
@@ -107,11 +109,13 @@ def test_each_kernel_compiles_once_and_joins_the_lanes(tmp_path):
                          text=True, timeout=600)
     assert res.returncode == 0, res.stderr[-2000:]
     kernels = json.loads(res.stdout.splitlines()[-1])
-    assert {"evaluate", "evaluate_q", "evaluate_qqq", "kinematics", "_mass_into"} <= set(kernels)
+    entries = {"one_state." + k for k in ("mass", "gravity", "coriolis", "inverse_dynamics",
+                                          "forward_dynamics")}
+    assert {"kernels.evaluate", "kernels.kinematics", "kernels._mass_into"} | entries <= set(kernels)
     assert {k: v[0] for k, v in kernels.items() if v[0] != 1} == {}
     for name in ("kinematics", "_mass_into", "_velocities", "_forces", "_gravity",
                  "_inertia_times_omega", "_qdot_times_composite", "_trace_into"):
-        packed, scalar = kernels[name][1:]
+        packed, scalar = kernels["kernels." + name][1:]
         assert packed > 2 * scalar, (name, packed, scalar)
 
 

@@ -1,0 +1,322 @@
+"""The compiled kernels for one state (numba): lagdyn.fast's formulas, scalar, one joint at a time.
+
+lagdyn.kernels runs chunks of LANES samples: one state costs there what four do. Here one
+state's numbers stay in scalar registers through each joint: the forward pass computes, joint
+by joint, the frame F_i, the generator Q̄_i, the pseudo-inertia J̄_i and (with velocities) Ω_i,
+Ω̇_i and the force block (Ω̇_i + Ω_i²) J̄_i, each written once into the joint's record of a flat
+work array (`work`); the backward pass sums them over subtrees; a last pass writes M, G or τ.
+The formulas, symbols and constants (lagdyn.arrays) are those of lagdyn.kernels, so the two
+agree to rounding (sin and cos here are libm's; kernels.SINCOS is within 1 ulp of them).
+
+States are 1-D float64 arrays of any strides and writability (one compiled signature for all:
+lagdyn.fast passes the user's array as it is); results are written into arrays the caller
+allocates. Indices are unsigned, so that no load carries numba's negative-index fix-up.
+"""
+from __future__ import annotations
+
+import numpy as np
+from numba import types
+
+from .jit import kernel
+from .kernels import (C_, FORCES, FORWARD, GRAVITY, HEAD, LH, LM, LS, MASS, MSUB, PARENT,
+                      RECORD, REVOLUTE, SINCOS_BOUND, STANDARD, TWIST, WITH_ACCELERATION,
+                      WITH_GRAVITY, _cholesky_solve, sincos)
+
+_U = np.uint64
+
+# -- a joint's record in the work array: offsets of its numbers ------------------------------
+F_ = 0                     # F_i: 3x4 row-major (R row a at 4a, origin o_a at 4a + 3)
+W_, V_ = 12, 15            # Q̄_i = (W, V) in frame 0
+S_, H_ = 18, 24            # J̄_i, then (backward pass) J̃_i: Σ (xx yy zz xy xz yz), h
+OW, OV, DW, DV = 27, 30, 33, 36      # Ω_i = (w, v), Ω̇_i = (w, v)
+FF = 39                    # (Ω̇_i + Ω_i²) J̄_i, then F̃_i: top 3x4 block, row-major (12)
+COS, SIN = 51, 52          # cos q_i, sin q_i (revolute); 1, 0 (prismatic)
+RECORD_ONE = 56            # numbers per joint record (the last record is the base's)
+INERTIA = MASS | FORCES | FORWARD         # what needs Σ̄ of each link
+VELOCITIES = FORCES | FORWARD             # what needs Ω, Ω̇
+GRAVITIES = GRAVITY | WITH_GRAVITY | FORWARD
+
+
+# -- the one signature of each entry (lagdyn.fast compiles it on first use) -------------------
+STATE = types.Array(types.float64, 1, "A", readonly=True)      # q, q̇, q̈, τ: any 1-D float64
+_PACK = types.Array(types.float64, 1, "C", readonly=True)      # lagdyn.arrays' constants
+_VEC, _MAT = types.float64[::1], types.float64[:, ::1]
+SIGNATURES = {
+    "mass": (STATE, _PACK, _VEC, _MAT),
+    "gravity": (STATE, _PACK, _VEC, _VEC),
+    "coriolis": (STATE, STATE, _PACK, _VEC, _VEC),
+    "inverse_dynamics": (STATE, STATE, STATE, _PACK, _VEC, _VEC),
+    "forward_dynamics": (STATE, STATE, STATE, _PACK, _VEC, _VEC),
+}
+
+
+def work(n: int) -> np.ndarray:
+    """A work array for one state of a robot of n joints: n joint records, the base's (F = 1,
+    Ω = Ω̇ = 0), which a root reads as its parent's, then room for forward_dynamics' M (n²),
+    C + G and τ."""
+    w = np.zeros((n + 1) * RECORD_ONE + n * n + 2 * n)
+    w[n * RECORD_ONE + F_ + np.array([0, 5, 10])] = 1.0
+    return w
+
+
+# -- the entries: one kernel per quantity, each the one pass (`_pass`, inlined) with its flags as
+# constants, so that LLVM drops the branches the quantity does not take (half the time of one
+# kernel that tests its flags at run time). Each returns False if a state it reads is not finite.
+
+@kernel
+def mass(q, pack, w, M):
+    """M(q) into M (n, n)."""
+    return _pass(MASS, q, q, q, pack, w, M, w[:0])
+
+
+@kernel
+def gravity(q, pack, w, G):
+    """G(q) into G (n,)."""
+    return _pass(GRAVITY, q, q, q, pack, w, w[:0].reshape((0, 0)), G)
+
+
+@kernel
+def coriolis(q, qd, pack, w, C):
+    """C(q, q̇) into C (n,)."""
+    return _pass(FORCES, q, qd, qd, pack, w, w[:0].reshape((0, 0)), C)
+
+
+@kernel
+def inverse_dynamics(q, qd, qdd, pack, w, tau):
+    """τ = M q̈ + C + G into tau (n,)."""
+    return _pass(FORCES | WITH_ACCELERATION | WITH_GRAVITY, q, qd, qdd, pack, w,
+                 w[:0].reshape((0, 0)), tau)
+
+
+@kernel
+def forward_dynamics(q, qd, tau, pack, w, qdd):
+    """q̈ = M⁻¹ (τ − C − G) into qdd (n,): M and C + G from the pass, then kernels' Cholesky solve."""
+    n = q.shape[0]
+    x = (n + 1) * RECORD_ONE                     # the room `work` keeps: M, C + G, τ
+    M, bias, t = w[x:x + n * n].reshape((n, n)), w[x + n * n:x + n * n + n], w[x + n * n + n:]
+    ok = _pass(FORWARD, q, qd, tau, pack, w, M, bias)
+    for i in range(n):                           # τ copied: the solve's types are the batch's
+        t[i] = tau[i]
+    _cholesky_solve(M, t, bias, qdd)
+    return ok
+
+
+@kernel(inline=True)
+def _pass(flags, q, qd, qdd, pack, w, M, v):
+    """The one-state pass: forward over the joints (F, Q̄, J̄, Ω, Ω̇, force block), subtree sums,
+    then M (MASS or FORWARD) into M and G (GRAVITY), M q̈ + C (FORCES, WITH_ACCELERATION) plus
+    G (WITH_GRAVITY), or C + G (FORWARD) into v: (M q̈ + C)_i = Tr(F̃_i Q̄_iᵀ), G_i = −g · Q̄_i J̃_i e₄."""
+    n = q.shape[0]
+    inertia = (flags & INERTIA) != 0
+    velocities = (flags & VELOCITIES) != 0
+    accel = (flags & WITH_ACCELERATION) != 0
+    gravities = (flags & GRAVITIES) != 0
+    third = (flags & (WITH_ACCELERATION | FORWARD)) != 0       # q̈ or τ is read
+    ok = True
+    for i in range(n):                           # cos q, sin q of every joint first: independent
+        x = _U(i) * _U(RECORD_ONE)               # chains the processor overlaps
+        t = q[i]
+        ok &= (t - t) == 0.0                     # finite: t − t is 0 exactly then
+        if pack[_U(HEAD) + _U(i) * _U(RECORD) + _U(REVOLUTE)] > 0.5:
+            if abs(t) <= SINCOS_BOUND:           # as the batch kernels compute them
+                w[x + _U(SIN)], w[x + _U(COS)] = sincos(t)
+            else:
+                w[x + _U(SIN)], w[x + _U(COS)] = np.sin(t), np.cos(t)
+        else:
+            w[x + _U(COS)], w[x + _U(SIN)] = 1.0, 0.0
+    if velocities:
+        for i in range(n):
+            t = qd[i]
+            ok &= (t - t) == 0.0
+            if third:
+                t = qdd[i]
+                ok &= (t - t) == 0.0
+    for i in range(n):                           # joint i's record from its parent's
+        r = _U(HEAD) + _U(i) * _U(RECORD)
+        p = int(pack[r + _U(PARENT)])
+        x = _U(i) * _U(RECORD_ONE)
+        y = _U(p if p >= 0 else n) * _U(RECORD_ONE)
+        rv = pack[r + _U(REVOLUTE)]
+        pv = 1.0 - rv
+        cq, sq = w[x + _U(COS)], w[x + _U(SIN)]
+        dq = pv * q[i]                               # the slide of a prismatic joint, else 0
+        c = r + _U(C_)
+        c00, c01, c02, c03 = pack[c], pack[c + _U(1)], pack[c + _U(2)], pack[c + _U(3)]
+        c10, c11, c12, c13 = pack[c + _U(4)], pack[c + _U(5)], pack[c + _U(6)], pack[c + _U(7)]
+        c20, c21, c22, c23 = pack[c + _U(8)], pack[c + _U(9)], pack[c + _U(10)], pack[c + _U(11)]
+        f00, f01, f02, f03 = w[y], w[y + _U(1)], w[y + _U(2)], w[y + _U(3)]
+        f10, f11, f12, f13 = w[y + _U(4)], w[y + _U(5)], w[y + _U(6)], w[y + _U(7)]
+        f20, f21, f22, f23 = w[y + _U(8)], w[y + _U(9)], w[y + _U(10)], w[y + _U(11)]
+        # P = F_p · C_i (in the batch kernels' order of operations: the same numbers, bit for bit)
+        p00 = f00 * c00 + f01 * c10 + f02 * c20
+        p01 = f00 * c01 + f01 * c11 + f02 * c21
+        r02 = f00 * c02 + f01 * c12 + f02 * c22
+        o0 = f00 * c03 + f01 * c13 + f02 * c23 + f03
+        p10 = f10 * c00 + f11 * c10 + f12 * c20
+        p11 = f10 * c01 + f11 * c11 + f12 * c21
+        r12 = f10 * c02 + f11 * c12 + f12 * c22
+        o1 = f10 * c03 + f11 * c13 + f12 * c23 + f13
+        p20 = f20 * c00 + f21 * c10 + f22 * c20
+        p21 = f20 * c01 + f21 * c11 + f22 * c21
+        r22 = f20 * c02 + f21 * c12 + f22 * c22
+        o2 = f20 * c03 + f21 * c13 + f22 * c23 + f23
+        # F_i = P · exp(q e_z): Rz(q) turns columns 0 and 1, Tz(q) moves the origin along column 2
+        r00, r01 = cq * p00 + sq * p01, cq * p01 - sq * p00
+        r10, r11 = cq * p10 + sq * p11, cq * p11 - sq * p10
+        r20, r21 = cq * p20 + sq * p21, cq * p21 - sq * p20
+        o0, o1, o2 = o0 + dq * r02, o1 + dq * r12, o2 + dq * r22
+        w[x], w[x + _U(1)], w[x + _U(2)], w[x + _U(3)] = r00, r01, r02, o0
+        w[x + _U(4)], w[x + _U(5)], w[x + _U(6)], w[x + _U(7)] = r10, r11, r12, o1
+        w[x + _U(8)], w[x + _U(9)], w[x + _U(10)], w[x + _U(11)] = r20, r21, r22, o2
+        if pack[r + _U(STANDARD)] > 0.5:             # Q̄_i along F_i's z: (z, o × z) revolute, (0, z) prismatic
+            W0, W1, W2 = rv * r02, rv * r12, rv * r22
+            V0 = rv * (o1 * r22 - o2 * r12) + pv * r02
+            V1 = rv * (o2 * r02 - o0 * r22) + pv * r12
+            V2 = rv * (o0 * r12 - o1 * r02) + pv * r22
+        else:                                        # Q̄_i = Ad(F_p) Q_i: W = R_p w', V = R_p v' + o_p × W
+            t0, t1, t2 = pack[r + _U(TWIST)], pack[r + _U(TWIST + 1)], pack[r + _U(TWIST + 2)]
+            u0, u1, u2 = pack[r + _U(TWIST + 3)], pack[r + _U(TWIST + 4)], pack[r + _U(TWIST + 5)]
+            W0 = f00 * t0 + f01 * t1 + f02 * t2
+            W1 = f10 * t0 + f11 * t1 + f12 * t2
+            W2 = f20 * t0 + f21 * t1 + f22 * t2
+            V0 = f00 * u0 + f01 * u1 + f02 * u2 + f13 * W2 - f23 * W1
+            V1 = f10 * u0 + f11 * u1 + f12 * u2 + f23 * W0 - f03 * W2
+            V2 = f20 * u0 + f21 * u1 + f22 * u2 + f03 * W1 - f13 * W0
+        w[x + _U(W_)], w[x + _U(W_ + 1)], w[x + _U(W_ + 2)] = W0, W1, W2
+        w[x + _U(V_)], w[x + _U(V_ + 1)], w[x + _U(V_ + 2)] = V0, V1, V2
+        # J̄_i: h̄ = R h + m o; Σ̄ = R Σ Rᵀ + o (R h)ᵀ + (R h) oᵀ + m o oᵀ
+        m = pack[r + _U(LM)]
+        h0, h1, h2 = pack[r + _U(LH)], pack[r + _U(LH + 1)], pack[r + _U(LH + 2)]
+        k0 = r00 * h0 + r01 * h1 + r02 * h2 + m * o0
+        k1 = r10 * h0 + r11 * h1 + r12 * h2 + m * o1
+        k2 = r20 * h0 + r21 * h1 + r22 * h2 + m * o2
+        w[x + _U(H_)], w[x + _U(H_ + 1)], w[x + _U(H_ + 2)] = k0, k1, k2
+        if inertia:                              # Σ̄ = R Σ Rᵀ + o (R h)ᵀ + (R h) oᵀ + m o oᵀ
+            e0, e1, e2 = k0 - m * o0, k1 - m * o1, k2 - m * o2      # R h, as the batch kernels have it
+            sxx, syy, szz = pack[r + _U(LS)], pack[r + _U(LS + 1)], pack[r + _U(LS + 2)]
+            sxy, sxz, syz = pack[r + _U(LS + 3)], pack[r + _U(LS + 4)], pack[r + _U(LS + 5)]
+            t00 = r00 * sxx + r01 * sxy + r02 * sxz      # T = R Σ (rows a), Σ̄_ac = T_a · R_c + ...
+            t01 = r00 * sxy + r01 * syy + r02 * syz
+            t02 = r00 * sxz + r01 * syz + r02 * szz
+            t10 = r10 * sxx + r11 * sxy + r12 * sxz
+            t11 = r10 * sxy + r11 * syy + r12 * syz
+            t12 = r10 * sxz + r11 * syz + r12 * szz
+            t20 = r20 * sxx + r21 * sxy + r22 * sxz
+            t21 = r20 * sxy + r21 * syy + r22 * syz
+            t22 = r20 * sxz + r21 * syz + r22 * szz
+            sxx = t00 * r00 + t01 * r01 + t02 * r02 + 2.0 * o0 * e0 + m * o0 * o0
+            syy = t10 * r10 + t11 * r11 + t12 * r12 + 2.0 * o1 * e1 + m * o1 * o1
+            szz = t20 * r20 + t21 * r21 + t22 * r22 + 2.0 * o2 * e2 + m * o2 * o2
+            sxy = t00 * r10 + t01 * r11 + t02 * r12 + o0 * e1 + e0 * o1 + m * o0 * o1
+            sxz = t00 * r20 + t01 * r21 + t02 * r22 + o0 * e2 + e0 * o2 + m * o0 * o2
+            syz = t10 * r20 + t11 * r21 + t12 * r22 + o1 * e2 + e1 * o2 + m * o1 * o2
+            w[x + _U(S_)], w[x + _U(S_ + 1)], w[x + _U(S_ + 2)] = sxx, syy, szz
+            w[x + _U(S_ + 3)], w[x + _U(S_ + 4)], w[x + _U(S_ + 5)] = sxy, sxz, syz
+            if velocities:
+                s, a = qd[i], qdd[i] if accel else 0.0
+                a0, a1, a2 = w[y + _U(OW)], w[y + _U(OW + 1)], w[y + _U(OW + 2)]        # Ω_p
+                b0, b1, b2 = w[y + _U(OV)], w[y + _U(OV + 1)], w[y + _U(OV + 2)]
+                qw0 = a1 * W2 - a2 * W1                      # Q̄̇_i = [Ω_p, Q̄_i]
+                qw1 = a2 * W0 - a0 * W2
+                qw2 = a0 * W1 - a1 * W0
+                qv0 = a1 * V2 - a2 * V1 - (W1 * b2 - W2 * b1)
+                qv1 = a2 * V0 - a0 * V2 - (W2 * b0 - W0 * b2)
+                qv2 = a0 * V1 - a1 * V0 - (W0 * b1 - W1 * b0)
+                w0, w1, w2 = a0 + W0 * s, a1 + W1 * s, a2 + W2 * s                      # Ω_i
+                v0, v1, v2 = b0 + V0 * s, b1 + V1 * s, b2 + V2 * s
+                d0 = w[y + _U(DW)] + qw0 * s + W0 * a                                   # Ω̇_i
+                d1 = w[y + _U(DW + 1)] + qw1 * s + W1 * a
+                d2 = w[y + _U(DW + 2)] + qw2 * s + W2 * a
+                u0 = w[y + _U(DV)] + qv0 * s + V0 * a
+                u1 = w[y + _U(DV + 1)] + qv1 * s + V1 * a
+                u2 = w[y + _U(DV + 2)] + qv2 * s + V2 * a
+                w[x + _U(OW)], w[x + _U(OW + 1)], w[x + _U(OW + 2)] = w0, w1, w2
+                w[x + _U(OV)], w[x + _U(OV + 1)], w[x + _U(OV + 2)] = v0, v1, v2
+                w[x + _U(DW)], w[x + _U(DW + 1)], w[x + _U(DW + 2)] = d0, d1, d2
+                w[x + _U(DV)], w[x + _U(DV + 1)], w[x + _U(DV + 2)] = u0, u1, u2
+                ww = w0 * w0 + w1 * w1 + w2 * w2             # Z = ŵ_d + w wᵀ − |w|² 1
+                Z00, Z11, Z22 = w0 * w0 - ww, w1 * w1 - ww, w2 * w2 - ww
+                Z01, Z10 = w0 * w1 - d2, w0 * w1 + d2
+                Z02, Z20 = w0 * w2 + d1, w0 * w2 - d1
+                Z12, Z21 = w1 * w2 - d0, w1 * w2 + d0
+                z0 = u0 + w1 * v2 - w2 * v1                  # z = v_d + w × v
+                z1 = u1 + w2 * v0 - w0 * v2
+                z2 = u2 + w0 * v1 - w1 * v0
+                f = x + _U(FF)
+                w[f] = Z00 * sxx + Z01 * sxy + Z02 * sxz + z0 * k0
+                w[f + _U(1)] = Z00 * sxy + Z01 * syy + Z02 * syz + z0 * k1
+                w[f + _U(2)] = Z00 * sxz + Z01 * syz + Z02 * szz + z0 * k2
+                w[f + _U(3)] = Z00 * k0 + Z01 * k1 + Z02 * k2 + z0 * m
+                w[f + _U(4)] = Z10 * sxx + Z11 * sxy + Z12 * sxz + z1 * k0
+                w[f + _U(5)] = Z10 * sxy + Z11 * syy + Z12 * syz + z1 * k1
+                w[f + _U(6)] = Z10 * sxz + Z11 * syz + Z12 * szz + z1 * k2
+                w[f + _U(7)] = Z10 * k0 + Z11 * k1 + Z12 * k2 + z1 * m
+                w[f + _U(8)] = Z20 * sxx + Z21 * sxy + Z22 * sxz + z2 * k0
+                w[f + _U(9)] = Z20 * sxy + Z21 * syy + Z22 * syz + z2 * k1
+                w[f + _U(10)] = Z20 * sxz + Z21 * syz + Z22 * szz + z2 * k2
+                w[f + _U(11)] = Z20 * k0 + Z21 * k1 + Z22 * k2 + z2 * m
+    for i in range(n - 1, -1, -1):               # J̃, F̃: subtree sums from the tips
+        p = int(pack[_U(HEAD) + _U(i) * _U(RECORD) + _U(PARENT)])
+        if p >= 0:
+            x, y = _U(i) * _U(RECORD_ONE), _U(p) * _U(RECORD_ONE)
+            for s in range(_U(9)):               # Σ̃, h̃: adjacent
+                w[y + _U(S_) + s] += w[x + _U(S_) + s]
+            if velocities:
+                for s in range(_U(12)):
+                    w[y + _U(FF) + s] += w[x + _U(FF) + s]
+    if flags & (MASS | FORWARD):
+        _mass(n, pack, w, M)
+    if velocities or gravities:
+        g0, g1, g2 = pack[1], pack[2], pack[3]
+        for i in range(n):
+            x = _U(i) * _U(RECORD_ONE)
+            t = 0.0
+            if velocities:                       # Tr(F̃ Q̄ᵀ) = W · (F̃₂₁ − F̃₁₂, F̃₀₂ − F̃₂₀, F̃₁₀ − F̃₀₁) + V · F̃_{:,3}
+                f = x + _U(FF)
+                t = (w[x + _U(W_)] * (w[f + _U(9)] - w[f + _U(6)])
+                     + w[x + _U(W_ + 1)] * (w[f + _U(2)] - w[f + _U(8)])
+                     + w[x + _U(W_ + 2)] * (w[f + _U(4)] - w[f + _U(1)])
+                     + w[f + _U(3)] * w[x + _U(V_)] + w[f + _U(7)] * w[x + _U(V_ + 1)]
+                     + w[f + _U(11)] * w[x + _U(V_ + 2)])
+            if gravities:                        # G_i = −g · (W × h̃ + m̃ V)
+                mi = pack[_U(HEAD) + _U(i) * _U(RECORD) + _U(MSUB)]
+                w0, w1, w2 = w[x + _U(W_)], w[x + _U(W_ + 1)], w[x + _U(W_ + 2)]
+                h0, h1, h2 = w[x + _U(H_)], w[x + _U(H_ + 1)], w[x + _U(H_ + 2)]
+                t -= (g0 * (w1 * h2 - w2 * h1 + mi * w[x + _U(V_)])
+                      + g1 * (w2 * h0 - w0 * h2 + mi * w[x + _U(V_ + 1)])
+                      + g2 * (w0 * h1 - w1 * h0 + mi * w[x + _U(V_ + 2)]))
+            v[i] = t
+    return ok
+
+
+@kernel
+def _mass(n, pack, w, M):
+    """m_ij = W_j·a_i + V_j·b_i for j on the path to i (and m_ji = m_ij), a_i = tr(Σ̃) W_i − Σ̃ W_i
+    + h̃ × V_i, b_i = m̃ V_i − h̃ × W_i; 0 for i, j on different branches."""
+    for i in range(n):                           # a branching robot: entries off the paths are 0
+        if int(pack[_U(HEAD) + _U(i) * _U(RECORD) + _U(PARENT)]) != i - 1:
+            M[:, :] = 0.0
+            break
+    for i in range(n):
+        x = _U(i) * _U(RECORD_ONE)
+        mi = pack[_U(HEAD) + _U(i) * _U(RECORD) + _U(MSUB)]
+        w0, w1, w2 = w[x + _U(W_)], w[x + _U(W_ + 1)], w[x + _U(W_ + 2)]
+        v0, v1, v2 = w[x + _U(V_)], w[x + _U(V_ + 1)], w[x + _U(V_ + 2)]
+        sxx, syy, szz = w[x + _U(S_)], w[x + _U(S_ + 1)], w[x + _U(S_ + 2)]
+        sxy, sxz, syz = w[x + _U(S_ + 3)], w[x + _U(S_ + 4)], w[x + _U(S_ + 5)]
+        h0, h1, h2 = w[x + _U(H_)], w[x + _U(H_ + 1)], w[x + _U(H_ + 2)]
+        tr = sxx + syy + szz
+        a0 = tr * w0 - (sxx * w0 + sxy * w1 + sxz * w2) + h1 * v2 - h2 * v1
+        a1 = tr * w1 - (sxy * w0 + syy * w1 + syz * w2) + h2 * v0 - h0 * v2
+        a2 = tr * w2 - (sxz * w0 + syz * w1 + szz * w2) + h0 * v1 - h1 * v0
+        b0 = mi * v0 - (h1 * w2 - h2 * w1)
+        b1 = mi * v1 - (h2 * w0 - h0 * w2)
+        b2 = mi * v2 - (h0 * w1 - h1 * w0)
+        j = i
+        while j >= 0:
+            y = _U(j) * _U(RECORD_ONE)
+            m = (w[y + _U(W_)] * a0 + w[y + _U(W_ + 1)] * a1 + w[y + _U(W_ + 2)] * a2
+                 + w[y + _U(V_)] * b0 + w[y + _U(V_ + 1)] * b1 + w[y + _U(V_ + 2)] * b2)
+            M[i, j] = m
+            M[j, i] = m
+            j = int(pack[_U(HEAD) + _U(j) * _U(RECORD) + _U(PARENT)])
