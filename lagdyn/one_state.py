@@ -5,8 +5,9 @@ state's numbers stay in scalar registers through each joint: the forward pass co
 by joint, the frame F_i, the generator Q̄_i, the pseudo-inertia J̄_i and (with velocities) Ω_i,
 Ω̇_i and the force block (Ω̇_i + Ω_i²) J̄_i, each written once into the joint's record of a flat
 work array (`work`); the backward pass sums them over subtrees; a last pass writes M, G or τ.
-The formulas, symbols and constants (lagdyn.arrays) are those of lagdyn.kernels, so the two
-agree to rounding (sin and cos here are libm's; kernels.SINCOS is within 1 ulp of them).
+The formulas, symbols and constants (lagdyn.arrays) are those of lagdyn.kernels, written in
+the same order of operations, with the same sin and cos (kernels.sincos): one state gives a
+batch of one's numbers bit for bit (tests/test_one_state.py).
 
 States are 1-D float64 arrays of any strides and writability (one compiled signature for all:
 lagdyn.fast passes the user's array as it is); results are written into arrays the caller
@@ -38,7 +39,7 @@ GRAVITIES = GRAVITY | WITH_GRAVITY | FORWARD
 
 
 # -- the one signature of each entry (lagdyn.fast compiles it on first use) -------------------
-STATE = types.Array(types.float64, 1, "A", readonly=True)      # q, q̇, q̈, τ: any 1-D float64
+STATE = types.Array(types.float64, 1, "A", readonly=True, aligned=False)   # q, q̇, q̈, τ: any 1-D float64
 _PACK = types.Array(types.float64, 1, "C", readonly=True)      # lagdyn.arrays' constants
 _VEC, _MAT = types.float64[::1], types.float64[:, ::1]
 SIGNATURES = {
@@ -59,9 +60,10 @@ def work(n: int) -> np.ndarray:
     return w
 
 
-# -- the entries: one kernel per quantity, each the one pass (`_pass`, inlined) with its flags as
-# constants, so that LLVM drops the branches the quantity does not take (half the time of one
-# kernel that tests its flags at run time). Each returns False if a state it reads is not finite.
+# -- the entries: one kernel per quantity, each the one pass (`_pass`, inlined by numba) with its
+# flags as constants, so that each holds only the branches its quantity takes: on panda τ took
+# 1.4 µs a call so, 1.8 µs with one specialised `_pass` called, more with flags tested at run
+# time. Each returns False if a state it reads is not finite.
 
 @kernel
 def mass(q, pack, w, M):

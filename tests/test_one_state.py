@@ -86,6 +86,9 @@ def test_any_strides_and_writability_give_the_same_numbers(load):
         yield x[::-1].copy()[::-1]                          # negative stride
         yield np.vstack([x, x]).T[:, 1]                     # a column
         yield np.broadcast_to(x, (2, x.size))[1]            # read-only view of a broadcast
+        raw = np.zeros(8 * x.size + 1, np.uint8)[1:].view(np.float64)   # not 8-byte aligned
+        raw[:] = x
+        yield raw
         yield x.tolist()                                    # converted (lagdyn.states)
 
     for a, b, c in zip(kinds(q), kinds(qd), kinds(qdd)):
