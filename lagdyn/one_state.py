@@ -25,14 +25,28 @@ from .kernels import (C_, FORCES, FORWARD, GRAVITY, HEAD, LH, LM, LS, MASS, MSUB
 
 _U = np.uint64
 
-# -- a joint's record in the work array: offsets of its numbers ------------------------------
-F_ = 0                     # F_i: 3x4 row-major (R row a at 4a, origin o_a at 4a + 3)
-W_, V_ = 12, 15            # Q̄_i = (W, V) in frame 0
-S_, H_ = 18, 24            # J̄_i, then (backward pass) J̃_i: Σ (xx yy zz xy xz yz), h
-OW, OV, DW, DV = 27, 30, 33, 36      # Ω_i = (w, v), Ω̇_i = (w, v)
-FF = 39                    # (Ω̇_i + Ω_i²) J̄_i, then F̃_i: top 3x4 block, row-major (12)
-COS, SIN = 51, 52          # cos q_i, sin q_i (revolute); 1, 0 (prismatic)
+
+def _slots(first: int, count: int):
+    return tuple(_U(first + k) for k in range(count))
+
+
+# -- a joint's record in the work array: offsets of its numbers, unsigned (module-level
+# constants: numba compiles a constant where a call such as np.uint64(12) would be typed) ----
+F_ = _slots(0, 12)         # F_i: 3x4 row-major (R row a at 4a, origin o_a at 4a + 3)
+W_, V_ = _slots(12, 3), _slots(15, 3)     # Q̄_i = (W, V) in frame 0
+S_, H_ = _slots(18, 6), _slots(24, 3)     # J̄_i, then (backward pass) J̃_i: Σ (xx yy zz xy xz yz), h
+OW, OV = _slots(27, 3), _slots(30, 3)     # Ω_i = (w, v)
+DW, DV = _slots(33, 3), _slots(36, 3)     # Ω̇_i = (w, v)
+FF = _slots(39, 12)        # (Ω̇_i + Ω_i²) J̄_i, then F̃_i: top 3x4 block, row-major
+COS_U, SIN_U = _U(51), _U(52)             # cos q_i, sin q_i (revolute); 1, 0 (prismatic)
 RECORD_ONE = 56            # numbers per joint record (the last record is the base's)
+RECORD_ONE_U = _U(RECORD_ONE)
+N9, N12 = _U(9), _U(12)
+# -- lagdyn.arrays' constants: the same offsets (lagdyn.kernels), unsigned --------------------
+HEAD_U, RECORD_U = _U(HEAD), _U(RECORD)
+PARENT_U, REVOLUTE_U, STANDARD_U, LM_U, MSUB_U = (_U(PARENT), _U(REVOLUTE), _U(STANDARD),
+                                                  _U(LM), _U(MSUB))
+C_U, TWIST_U, LH_U, LS_U = _slots(C_, 12), _slots(TWIST, 6), _slots(LH, 3), _slots(LS, 6)
 INERTIA = MASS | FORCES | FORWARD         # what needs Σ̄ of each link
 VELOCITIES = FORCES | FORWARD             # what needs Ω, Ω̇
 GRAVITIES = GRAVITY | WITH_GRAVITY | FORWARD
@@ -56,7 +70,7 @@ def work(n: int) -> np.ndarray:
     Ω = Ω̇ = 0), which a root reads as its parent's, then room for forward_dynamics' M (n²),
     C + G and τ."""
     w = np.zeros((n + 1) * RECORD_ONE + n * n + 2 * n)
-    w[n * RECORD_ONE + F_ + np.array([0, 5, 10])] = 1.0
+    w[n * RECORD_ONE + np.array([0, 5, 10])] = 1.0      # the base's F
     return w
 
 
@@ -116,16 +130,16 @@ def _pass(flags, q, qd, qdd, pack, w, M, v):
     third = (flags & (WITH_ACCELERATION | FORWARD)) != 0       # q̈ or τ is read
     ok = True
     for i in range(n):                           # cos q, sin q of every joint first: independent
-        x = _U(i) * _U(RECORD_ONE)               # chains the processor overlaps
+        x = _U(i) * RECORD_ONE_U               # chains the processor overlaps
         t = q[i]
         ok &= (t - t) == 0.0                     # finite: t − t is 0 exactly then
-        if pack[_U(HEAD) + _U(i) * _U(RECORD) + _U(REVOLUTE)] > 0.5:
+        if pack[HEAD_U + _U(i) * RECORD_U + REVOLUTE_U] > 0.5:
             if abs(t) <= SINCOS_BOUND:           # as the batch kernels compute them
-                w[x + _U(SIN)], w[x + _U(COS)] = sincos(t)
+                w[x + SIN_U], w[x + COS_U] = sincos(t)
             else:
-                w[x + _U(SIN)], w[x + _U(COS)] = np.sin(t), np.cos(t)
+                w[x + SIN_U], w[x + COS_U] = np.sin(t), np.cos(t)
         else:
-            w[x + _U(COS)], w[x + _U(SIN)] = 1.0, 0.0
+            w[x + COS_U], w[x + SIN_U] = 1.0, 0.0
     if velocities:
         for i in range(n):
             t = qd[i]
@@ -134,21 +148,20 @@ def _pass(flags, q, qd, qdd, pack, w, M, v):
                 t = qdd[i]
                 ok &= (t - t) == 0.0
     for i in range(n):                           # joint i's record from its parent's
-        r = _U(HEAD) + _U(i) * _U(RECORD)
-        p = int(pack[r + _U(PARENT)])
-        x = _U(i) * _U(RECORD_ONE)
-        y = _U(p if p >= 0 else n) * _U(RECORD_ONE)
-        rv = pack[r + _U(REVOLUTE)]
+        r = HEAD_U + _U(i) * RECORD_U
+        p = int(pack[r + PARENT_U])
+        x = _U(i) * RECORD_ONE_U
+        y = _U(p if p >= 0 else n) * RECORD_ONE_U
+        rv = pack[r + REVOLUTE_U]
         pv = 1.0 - rv
-        cq, sq = w[x + _U(COS)], w[x + _U(SIN)]
+        cq, sq = w[x + COS_U], w[x + SIN_U]
         dq = pv * q[i]                               # the slide of a prismatic joint, else 0
-        c = r + _U(C_)
-        c00, c01, c02, c03 = pack[c], pack[c + _U(1)], pack[c + _U(2)], pack[c + _U(3)]
-        c10, c11, c12, c13 = pack[c + _U(4)], pack[c + _U(5)], pack[c + _U(6)], pack[c + _U(7)]
-        c20, c21, c22, c23 = pack[c + _U(8)], pack[c + _U(9)], pack[c + _U(10)], pack[c + _U(11)]
-        f00, f01, f02, f03 = w[y], w[y + _U(1)], w[y + _U(2)], w[y + _U(3)]
-        f10, f11, f12, f13 = w[y + _U(4)], w[y + _U(5)], w[y + _U(6)], w[y + _U(7)]
-        f20, f21, f22, f23 = w[y + _U(8)], w[y + _U(9)], w[y + _U(10)], w[y + _U(11)]
+        c00, c01, c02, c03 = pack[r + C_U[0]], pack[r + C_U[1]], pack[r + C_U[2]], pack[r + C_U[3]]
+        c10, c11, c12, c13 = pack[r + C_U[4]], pack[r + C_U[5]], pack[r + C_U[6]], pack[r + C_U[7]]
+        c20, c21, c22, c23 = pack[r + C_U[8]], pack[r + C_U[9]], pack[r + C_U[10]], pack[r + C_U[11]]
+        f00, f01, f02, f03 = w[y + F_[0]], w[y + F_[1]], w[y + F_[2]], w[y + F_[3]]
+        f10, f11, f12, f13 = w[y + F_[4]], w[y + F_[5]], w[y + F_[6]], w[y + F_[7]]
+        f20, f21, f22, f23 = w[y + F_[8]], w[y + F_[9]], w[y + F_[10]], w[y + F_[11]]
         # P = F_p · C_i (in the batch kernels' order of operations: the same numbers, bit for bit)
         p00 = f00 * c00 + f01 * c10 + f02 * c20
         p01 = f00 * c01 + f01 * c11 + f02 * c21
@@ -167,36 +180,36 @@ def _pass(flags, q, qd, qdd, pack, w, M, v):
         r10, r11 = cq * p10 + sq * p11, cq * p11 - sq * p10
         r20, r21 = cq * p20 + sq * p21, cq * p21 - sq * p20
         o0, o1, o2 = o0 + dq * r02, o1 + dq * r12, o2 + dq * r22
-        w[x], w[x + _U(1)], w[x + _U(2)], w[x + _U(3)] = r00, r01, r02, o0
-        w[x + _U(4)], w[x + _U(5)], w[x + _U(6)], w[x + _U(7)] = r10, r11, r12, o1
-        w[x + _U(8)], w[x + _U(9)], w[x + _U(10)], w[x + _U(11)] = r20, r21, r22, o2
-        if pack[r + _U(STANDARD)] > 0.5:             # Q̄_i along F_i's z: (z, o × z) revolute, (0, z) prismatic
+        w[x + F_[0]], w[x + F_[1]], w[x + F_[2]], w[x + F_[3]] = r00, r01, r02, o0
+        w[x + F_[4]], w[x + F_[5]], w[x + F_[6]], w[x + F_[7]] = r10, r11, r12, o1
+        w[x + F_[8]], w[x + F_[9]], w[x + F_[10]], w[x + F_[11]] = r20, r21, r22, o2
+        if pack[r + STANDARD_U] > 0.5:             # Q̄_i along F_i's z: (z, o × z) revolute, (0, z) prismatic
             W0, W1, W2 = rv * r02, rv * r12, rv * r22
             V0 = rv * (o1 * r22 - o2 * r12) + pv * r02
             V1 = rv * (o2 * r02 - o0 * r22) + pv * r12
             V2 = rv * (o0 * r12 - o1 * r02) + pv * r22
         else:                                        # Q̄_i = Ad(F_p) Q_i: W = R_p w', V = R_p v' + o_p × W
-            t0, t1, t2 = pack[r + _U(TWIST)], pack[r + _U(TWIST + 1)], pack[r + _U(TWIST + 2)]
-            u0, u1, u2 = pack[r + _U(TWIST + 3)], pack[r + _U(TWIST + 4)], pack[r + _U(TWIST + 5)]
+            t0, t1, t2 = pack[r + TWIST_U[0]], pack[r + TWIST_U[1]], pack[r + TWIST_U[2]]
+            u0, u1, u2 = pack[r + TWIST_U[3]], pack[r + TWIST_U[4]], pack[r + TWIST_U[5]]
             W0 = f00 * t0 + f01 * t1 + f02 * t2
             W1 = f10 * t0 + f11 * t1 + f12 * t2
             W2 = f20 * t0 + f21 * t1 + f22 * t2
             V0 = f00 * u0 + f01 * u1 + f02 * u2 + f13 * W2 - f23 * W1
             V1 = f10 * u0 + f11 * u1 + f12 * u2 + f23 * W0 - f03 * W2
             V2 = f20 * u0 + f21 * u1 + f22 * u2 + f03 * W1 - f13 * W0
-        w[x + _U(W_)], w[x + _U(W_ + 1)], w[x + _U(W_ + 2)] = W0, W1, W2
-        w[x + _U(V_)], w[x + _U(V_ + 1)], w[x + _U(V_ + 2)] = V0, V1, V2
+        w[x + W_[0]], w[x + W_[1]], w[x + W_[2]] = W0, W1, W2
+        w[x + V_[0]], w[x + V_[1]], w[x + V_[2]] = V0, V1, V2
         # J̄_i: h̄ = R h + m o; Σ̄ = R Σ Rᵀ + o (R h)ᵀ + (R h) oᵀ + m o oᵀ
-        m = pack[r + _U(LM)]
-        h0, h1, h2 = pack[r + _U(LH)], pack[r + _U(LH + 1)], pack[r + _U(LH + 2)]
+        m = pack[r + LM_U]
+        h0, h1, h2 = pack[r + LH_U[0]], pack[r + LH_U[1]], pack[r + LH_U[2]]
         k0 = r00 * h0 + r01 * h1 + r02 * h2 + m * o0
         k1 = r10 * h0 + r11 * h1 + r12 * h2 + m * o1
         k2 = r20 * h0 + r21 * h1 + r22 * h2 + m * o2
-        w[x + _U(H_)], w[x + _U(H_ + 1)], w[x + _U(H_ + 2)] = k0, k1, k2
+        w[x + H_[0]], w[x + H_[1]], w[x + H_[2]] = k0, k1, k2
         if inertia:                              # Σ̄ = R Σ Rᵀ + o (R h)ᵀ + (R h) oᵀ + m o oᵀ
             e0, e1, e2 = k0 - m * o0, k1 - m * o1, k2 - m * o2      # R h, as the batch kernels have it
-            sxx, syy, szz = pack[r + _U(LS)], pack[r + _U(LS + 1)], pack[r + _U(LS + 2)]
-            sxy, sxz, syz = pack[r + _U(LS + 3)], pack[r + _U(LS + 4)], pack[r + _U(LS + 5)]
+            sxx, syy, szz = pack[r + LS_U[0]], pack[r + LS_U[1]], pack[r + LS_U[2]]
+            sxy, sxz, syz = pack[r + LS_U[3]], pack[r + LS_U[4]], pack[r + LS_U[5]]
             t00 = r00 * sxx + r01 * sxy + r02 * sxz      # T = R Σ (rows a), Σ̄_ac = T_a · R_c + ...
             t01 = r00 * sxy + r01 * syy + r02 * syz
             t02 = r00 * sxz + r01 * syz + r02 * szz
@@ -212,12 +225,12 @@ def _pass(flags, q, qd, qdd, pack, w, M, v):
             sxy = t00 * r10 + t01 * r11 + t02 * r12 + o0 * e1 + e0 * o1 + m * o0 * o1
             sxz = t00 * r20 + t01 * r21 + t02 * r22 + o0 * e2 + e0 * o2 + m * o0 * o2
             syz = t10 * r20 + t11 * r21 + t12 * r22 + o1 * e2 + e1 * o2 + m * o1 * o2
-            w[x + _U(S_)], w[x + _U(S_ + 1)], w[x + _U(S_ + 2)] = sxx, syy, szz
-            w[x + _U(S_ + 3)], w[x + _U(S_ + 4)], w[x + _U(S_ + 5)] = sxy, sxz, syz
+            w[x + S_[0]], w[x + S_[1]], w[x + S_[2]] = sxx, syy, szz
+            w[x + S_[3]], w[x + S_[4]], w[x + S_[5]] = sxy, sxz, syz
             if velocities:
                 s, a = qd[i], qdd[i] if accel else 0.0
-                a0, a1, a2 = w[y + _U(OW)], w[y + _U(OW + 1)], w[y + _U(OW + 2)]        # Ω_p
-                b0, b1, b2 = w[y + _U(OV)], w[y + _U(OV + 1)], w[y + _U(OV + 2)]
+                a0, a1, a2 = w[y + OW[0]], w[y + OW[1]], w[y + OW[2]]        # Ω_p
+                b0, b1, b2 = w[y + OV[0]], w[y + OV[1]], w[y + OV[2]]
                 qw0 = a1 * W2 - a2 * W1                      # Q̄̇_i = [Ω_p, Q̄_i]
                 qw1 = a2 * W0 - a0 * W2
                 qw2 = a0 * W1 - a1 * W0
@@ -226,16 +239,16 @@ def _pass(flags, q, qd, qdd, pack, w, M, v):
                 qv2 = a0 * V1 - a1 * V0 - (W0 * b1 - W1 * b0)
                 w0, w1, w2 = a0 + W0 * s, a1 + W1 * s, a2 + W2 * s                      # Ω_i
                 v0, v1, v2 = b0 + V0 * s, b1 + V1 * s, b2 + V2 * s
-                d0 = w[y + _U(DW)] + qw0 * s + W0 * a                                   # Ω̇_i
-                d1 = w[y + _U(DW + 1)] + qw1 * s + W1 * a
-                d2 = w[y + _U(DW + 2)] + qw2 * s + W2 * a
-                u0 = w[y + _U(DV)] + qv0 * s + V0 * a
-                u1 = w[y + _U(DV + 1)] + qv1 * s + V1 * a
-                u2 = w[y + _U(DV + 2)] + qv2 * s + V2 * a
-                w[x + _U(OW)], w[x + _U(OW + 1)], w[x + _U(OW + 2)] = w0, w1, w2
-                w[x + _U(OV)], w[x + _U(OV + 1)], w[x + _U(OV + 2)] = v0, v1, v2
-                w[x + _U(DW)], w[x + _U(DW + 1)], w[x + _U(DW + 2)] = d0, d1, d2
-                w[x + _U(DV)], w[x + _U(DV + 1)], w[x + _U(DV + 2)] = u0, u1, u2
+                d0 = w[y + DW[0]] + qw0 * s + W0 * a                                   # Ω̇_i
+                d1 = w[y + DW[1]] + qw1 * s + W1 * a
+                d2 = w[y + DW[2]] + qw2 * s + W2 * a
+                u0 = w[y + DV[0]] + qv0 * s + V0 * a
+                u1 = w[y + DV[1]] + qv1 * s + V1 * a
+                u2 = w[y + DV[2]] + qv2 * s + V2 * a
+                w[x + OW[0]], w[x + OW[1]], w[x + OW[2]] = w0, w1, w2
+                w[x + OV[0]], w[x + OV[1]], w[x + OV[2]] = v0, v1, v2
+                w[x + DW[0]], w[x + DW[1]], w[x + DW[2]] = d0, d1, d2
+                w[x + DV[0]], w[x + DV[1]], w[x + DV[2]] = u0, u1, u2
                 ww = w0 * w0 + w1 * w1 + w2 * w2             # Z = ŵ_d + w wᵀ − |w|² 1
                 Z00, Z11, Z22 = w0 * w0 - ww, w1 * w1 - ww, w2 * w2 - ww
                 Z01, Z10 = w0 * w1 - d2, w0 * w1 + d2
@@ -244,49 +257,47 @@ def _pass(flags, q, qd, qdd, pack, w, M, v):
                 z0 = u0 + w1 * v2 - w2 * v1                  # z = v_d + w × v
                 z1 = u1 + w2 * v0 - w0 * v2
                 z2 = u2 + w0 * v1 - w1 * v0
-                f = x + _U(FF)
-                w[f] = Z00 * sxx + Z01 * sxy + Z02 * sxz + z0 * k0
-                w[f + _U(1)] = Z00 * sxy + Z01 * syy + Z02 * syz + z0 * k1
-                w[f + _U(2)] = Z00 * sxz + Z01 * syz + Z02 * szz + z0 * k2
-                w[f + _U(3)] = Z00 * k0 + Z01 * k1 + Z02 * k2 + z0 * m
-                w[f + _U(4)] = Z10 * sxx + Z11 * sxy + Z12 * sxz + z1 * k0
-                w[f + _U(5)] = Z10 * sxy + Z11 * syy + Z12 * syz + z1 * k1
-                w[f + _U(6)] = Z10 * sxz + Z11 * syz + Z12 * szz + z1 * k2
-                w[f + _U(7)] = Z10 * k0 + Z11 * k1 + Z12 * k2 + z1 * m
-                w[f + _U(8)] = Z20 * sxx + Z21 * sxy + Z22 * sxz + z2 * k0
-                w[f + _U(9)] = Z20 * sxy + Z21 * syy + Z22 * syz + z2 * k1
-                w[f + _U(10)] = Z20 * sxz + Z21 * syz + Z22 * szz + z2 * k2
-                w[f + _U(11)] = Z20 * k0 + Z21 * k1 + Z22 * k2 + z2 * m
+                w[x + FF[0]] = Z00 * sxx + Z01 * sxy + Z02 * sxz + z0 * k0
+                w[x + FF[1]] = Z00 * sxy + Z01 * syy + Z02 * syz + z0 * k1
+                w[x + FF[2]] = Z00 * sxz + Z01 * syz + Z02 * szz + z0 * k2
+                w[x + FF[3]] = Z00 * k0 + Z01 * k1 + Z02 * k2 + z0 * m
+                w[x + FF[4]] = Z10 * sxx + Z11 * sxy + Z12 * sxz + z1 * k0
+                w[x + FF[5]] = Z10 * sxy + Z11 * syy + Z12 * syz + z1 * k1
+                w[x + FF[6]] = Z10 * sxz + Z11 * syz + Z12 * szz + z1 * k2
+                w[x + FF[7]] = Z10 * k0 + Z11 * k1 + Z12 * k2 + z1 * m
+                w[x + FF[8]] = Z20 * sxx + Z21 * sxy + Z22 * sxz + z2 * k0
+                w[x + FF[9]] = Z20 * sxy + Z21 * syy + Z22 * syz + z2 * k1
+                w[x + FF[10]] = Z20 * sxz + Z21 * syz + Z22 * szz + z2 * k2
+                w[x + FF[11]] = Z20 * k0 + Z21 * k1 + Z22 * k2 + z2 * m
     for i in range(n - 1, -1, -1):               # J̃, F̃: subtree sums from the tips
-        p = int(pack[_U(HEAD) + _U(i) * _U(RECORD) + _U(PARENT)])
+        p = int(pack[HEAD_U + _U(i) * RECORD_U + PARENT_U])
         if p >= 0:
-            x, y = _U(i) * _U(RECORD_ONE), _U(p) * _U(RECORD_ONE)
-            for s in range(_U(9)):               # Σ̃, h̃: adjacent
-                w[y + _U(S_) + s] += w[x + _U(S_) + s]
+            x, y = _U(i) * RECORD_ONE_U, _U(p) * RECORD_ONE_U
+            for s in range(N9):               # Σ̃, h̃: adjacent
+                w[y + S_[0] + s] += w[x + S_[0] + s]
             if velocities:
-                for s in range(_U(12)):
-                    w[y + _U(FF) + s] += w[x + _U(FF) + s]
+                for s in range(N12):
+                    w[y + FF[0] + s] += w[x + FF[0] + s]
     if flags & (MASS | FORWARD):
         _mass(n, pack, w, M)
     if velocities or gravities:
         g0, g1, g2 = pack[1], pack[2], pack[3]
         for i in range(n):
-            x = _U(i) * _U(RECORD_ONE)
+            x = _U(i) * RECORD_ONE_U
             t = 0.0
             if velocities:                       # Tr(F̃ Q̄ᵀ) = W · (F̃₂₁ − F̃₁₂, F̃₀₂ − F̃₂₀, F̃₁₀ − F̃₀₁) + V · F̃_{:,3}
-                f = x + _U(FF)
-                t = (w[x + _U(W_)] * (w[f + _U(9)] - w[f + _U(6)])
-                     + w[x + _U(W_ + 1)] * (w[f + _U(2)] - w[f + _U(8)])
-                     + w[x + _U(W_ + 2)] * (w[f + _U(4)] - w[f + _U(1)])
-                     + w[f + _U(3)] * w[x + _U(V_)] + w[f + _U(7)] * w[x + _U(V_ + 1)]
-                     + w[f + _U(11)] * w[x + _U(V_ + 2)])
+                t = (w[x + W_[0]] * (w[x + FF[9]] - w[x + FF[6]])
+                     + w[x + W_[1]] * (w[x + FF[2]] - w[x + FF[8]])
+                     + w[x + W_[2]] * (w[x + FF[4]] - w[x + FF[1]])
+                     + w[x + FF[3]] * w[x + V_[0]] + w[x + FF[7]] * w[x + V_[1]]
+                     + w[x + FF[11]] * w[x + V_[2]])
             if gravities:                        # G_i = −g · (W × h̃ + m̃ V)
-                mi = pack[_U(HEAD) + _U(i) * _U(RECORD) + _U(MSUB)]
-                w0, w1, w2 = w[x + _U(W_)], w[x + _U(W_ + 1)], w[x + _U(W_ + 2)]
-                h0, h1, h2 = w[x + _U(H_)], w[x + _U(H_ + 1)], w[x + _U(H_ + 2)]
-                t -= (g0 * (w1 * h2 - w2 * h1 + mi * w[x + _U(V_)])
-                      + g1 * (w2 * h0 - w0 * h2 + mi * w[x + _U(V_ + 1)])
-                      + g2 * (w0 * h1 - w1 * h0 + mi * w[x + _U(V_ + 2)]))
+                mi = pack[HEAD_U + _U(i) * RECORD_U + MSUB_U]
+                w0, w1, w2 = w[x + W_[0]], w[x + W_[1]], w[x + W_[2]]
+                h0, h1, h2 = w[x + H_[0]], w[x + H_[1]], w[x + H_[2]]
+                t -= (g0 * (w1 * h2 - w2 * h1 + mi * w[x + V_[0]])
+                      + g1 * (w2 * h0 - w0 * h2 + mi * w[x + V_[1]])
+                      + g2 * (w0 * h1 - w1 * h0 + mi * w[x + V_[2]]))
             v[i] = t
     return ok
 
@@ -296,17 +307,17 @@ def _mass(n, pack, w, M):
     """m_ij = W_j·a_i + V_j·b_i for j on the path to i (and m_ji = m_ij), a_i = tr(Σ̃) W_i − Σ̃ W_i
     + h̃ × V_i, b_i = m̃ V_i − h̃ × W_i; 0 for i, j on different branches."""
     for i in range(n):                           # a branching robot: entries off the paths are 0
-        if int(pack[_U(HEAD) + _U(i) * _U(RECORD) + _U(PARENT)]) != i - 1:
+        if int(pack[HEAD_U + _U(i) * RECORD_U + PARENT_U]) != i - 1:
             M[:, :] = 0.0
             break
     for i in range(n):
-        x = _U(i) * _U(RECORD_ONE)
-        mi = pack[_U(HEAD) + _U(i) * _U(RECORD) + _U(MSUB)]
-        w0, w1, w2 = w[x + _U(W_)], w[x + _U(W_ + 1)], w[x + _U(W_ + 2)]
-        v0, v1, v2 = w[x + _U(V_)], w[x + _U(V_ + 1)], w[x + _U(V_ + 2)]
-        sxx, syy, szz = w[x + _U(S_)], w[x + _U(S_ + 1)], w[x + _U(S_ + 2)]
-        sxy, sxz, syz = w[x + _U(S_ + 3)], w[x + _U(S_ + 4)], w[x + _U(S_ + 5)]
-        h0, h1, h2 = w[x + _U(H_)], w[x + _U(H_ + 1)], w[x + _U(H_ + 2)]
+        x = _U(i) * RECORD_ONE_U
+        mi = pack[HEAD_U + _U(i) * RECORD_U + MSUB_U]
+        w0, w1, w2 = w[x + W_[0]], w[x + W_[1]], w[x + W_[2]]
+        v0, v1, v2 = w[x + V_[0]], w[x + V_[1]], w[x + V_[2]]
+        sxx, syy, szz = w[x + S_[0]], w[x + S_[1]], w[x + S_[2]]
+        sxy, sxz, syz = w[x + S_[3]], w[x + S_[4]], w[x + S_[5]]
+        h0, h1, h2 = w[x + H_[0]], w[x + H_[1]], w[x + H_[2]]
         tr = sxx + syy + szz
         a0 = tr * w0 - (sxx * w0 + sxy * w1 + sxz * w2) + h1 * v2 - h2 * v1
         a1 = tr * w1 - (sxy * w0 + syy * w1 + syz * w2) + h2 * v0 - h0 * v2
@@ -316,9 +327,9 @@ def _mass(n, pack, w, M):
         b2 = mi * v2 - (h0 * w1 - h1 * w0)
         j = i
         while j >= 0:
-            y = _U(j) * _U(RECORD_ONE)
-            m = (w[y + _U(W_)] * a0 + w[y + _U(W_ + 1)] * a1 + w[y + _U(W_ + 2)] * a2
-                 + w[y + _U(V_)] * b0 + w[y + _U(V_ + 1)] * b1 + w[y + _U(V_ + 2)] * b2)
+            y = _U(j) * RECORD_ONE_U
+            m = (w[y + W_[0]] * a0 + w[y + W_[1]] * a1 + w[y + W_[2]] * a2
+                 + w[y + V_[0]] * b0 + w[y + V_[1]] * b1 + w[y + V_[2]] * b2)
             M[i, j] = m
             M[j, i] = m
-            j = int(pack[_U(HEAD) + _U(j) * _U(RECORD) + _U(PARENT)])
+            j = int(pack[HEAD_U + _U(j) * RECORD_U + PARENT_U])

@@ -152,6 +152,6 @@ def test_the_work_array_keeps_the_base_at_rest():
     n = 3
     w = O.work(n)
     base = w[n * O.RECORD_ONE:(n + 1) * O.RECORD_ONE]
-    np.testing.assert_array_equal(base[O.F_:O.F_ + 12].reshape(3, 4), np.eye(3, 4))
-    assert not base[O.OW:O.DV + 3].any()
+    np.testing.assert_array_equal(base[O.F_[0]:O.F_[-1] + 1].reshape(3, 4), np.eye(3, 4))
+    assert not base[O.OW[0]:O.DV[-1] + 1].any()
     assert w.size == (n + 1) * O.RECORD_ONE + n * n + 2 * n
