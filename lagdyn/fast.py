@@ -108,17 +108,20 @@ _one_mass, _one_gravity, _one_coriolis, _one_tau, _one_qdd = (
     for k in ("mass", "gravity", "coriolis", "inverse_dynamics", "forward_dynamics"))
 
 
-def _of_q(c, robot, flags, x, shape):
-    """The quantity of q named by `flags` (POSES, MASS or GRAVITY) through kernels.evaluate,
-    `shape` per state, for x of shape (n,) or (B, n) (as _one returns it)."""
+def _of_q(robot, flags, q, entry, shape):
+    """The quantity of q named by `flags` (POSES, MASS or GRAVITY), `shape` per state, for q of
+    shape (n,) or (B, n) or anything lagdyn.states converts: one state or a batch of one through
+    `entry` (a one-state kernel, None for POSES), a batch through kernels.evaluate."""
+    c, x = _one(robot, q, "q")
     B = 1 if x.ndim == 1 else x.shape[0]
-    x2 = x.reshape(B, c.n)
-    if flags == K.GRAVITY:                       # vec (1, B, n)
-        out = np.empty((1, B, c.n))
-        ok = _evaluate(flags, x2, x2, x2, c.pack, c.work, _NO_MAT, out)
-        out = out[0]
+    out = np.empty((B,) + shape)
+    if entry is not None and B == 1:
+        ok = entry.call(x.reshape(c.one), c.pack, c.work_one, out[0])
+    elif flags == K.GRAVITY:                     # vec (1, B, n)
+        x2 = x.reshape(B, c.n)
+        ok = _evaluate(flags, x2, x2, x2, c.pack, c.work, _NO_MAT, out.reshape((1, B, c.n)))
     else:
-        out = np.empty((B,) + shape)
+        x2 = x.reshape(B, c.n)
         ok = _evaluate(flags, x2, x2, x2, c.pack, c.work, out, _NO_VEC)
     if not ok:
         raise _bad(robot, _Q, (x,))
@@ -127,39 +130,36 @@ def _of_q(c, robot, flags, x, shape):
 
 # The public functions test first for the common call, states that are float64 ndarrays of
 # shape (n,) (any strides: the one-state kernels take them as they are), written out in each:
-# a helper would add a call's cost to calls that take about 1 µs.
+# a helper would add a call's cost to calls that take about 1 µs. A batch of one goes to the
+# one-state kernels too (its numbers are the same, bit for bit).
 
 def link_poses(robot, q):
     """⁰A_i for every link: (n, 4, 4), or (B, n, 4, 4) for q of shape (B, n)."""
-    c, x = _one(robot, q, "q")
-    A = _of_q(c, robot, K.POSES, x, (c.n, 16))
+    c = robot.__dict__.get(_KEY) or arrays.of(robot)
+    A = _of_q(robot, K.POSES, q, None, (c.n, 16))
     return A.reshape(A.shape[:-2] + (c.n, 4, 4))
 
 
 def mass_matrix(robot, q):
     """M(q), (n, n) or (B, n, n): m_ij = Σ_k Tr(U_kj J_k U_kiᵀ) = Tr(Q̄_j J̃_i Q̄_iᵀ)."""
     c = robot.__dict__.get(_KEY) or arrays.of(robot)
-    if not (type(q) is np.ndarray and q.dtype is _F64 and q.shape == c.one):
-        c, q = _one(robot, q, "q")               # converted, or a batch
-        if q.ndim == 2:
-            return _of_q(c, robot, K.MASS, q, c.square)
-    M = np.empty(c.square)
-    if _one_mass.call(q, c.pack, c.work_one, M):
-        return M
-    raise _bad(robot, _Q, (q,))
+    if type(q) is np.ndarray and q.dtype is _F64 and q.shape == c.one:
+        M = np.empty(c.square)
+        if _one_mass.call(q, c.pack, c.work_one, M):
+            return M
+        raise _bad(robot, _Q, (q,))
+    return _of_q(robot, K.MASS, q, _one_mass, c.square)
 
 
 def gravity(robot, q):
     """G(q) = ∂U/∂q, (n,) or (B, n): G_i = Σ_j −m_j g U_ji ʲr_j = −g · Q̄_i J̃_i e₄."""
     c = robot.__dict__.get(_KEY) or arrays.of(robot)
-    if not (type(q) is np.ndarray and q.dtype is _F64 and q.shape == c.one):
-        c, q = _one(robot, q, "q")
-        if q.ndim == 2:
-            return _of_q(c, robot, K.GRAVITY, q, c.row)
-    G = np.empty(c.one)
-    if _one_gravity.call(q, c.pack, c.work_one, G):
-        return G
-    raise _bad(robot, _Q, (q,))
+    if type(q) is np.ndarray and q.dtype is _F64 and q.shape == c.one:
+        G = np.empty(c.one)
+        if _one_gravity.call(q, c.pack, c.work_one, G):
+            return G
+        raise _bad(robot, _Q, (q,))
+    return _of_q(robot, K.GRAVITY, q, _one_gravity, c.one)
 
 
 _Q, _QQD, _QQDQDD, _QQDTAU = ("q",), ("q", "qd"), ("q", "qd", "qdd"), ("q", "qd", "tau")
@@ -171,9 +171,9 @@ def _vector(robot, flags, names, values, entry):
     c, xs, single = _many(robot, names, values)
     q2, qd2 = xs[0], xs[1]
     third = xs[2] if len(xs) > 2 else qd2
-    if single:
-        out = np.empty(c.one)
-        if not entry.call(*xs, c.pack, c.work_one, out):
+    if single or len(q2) == 1:                   # one state, or a batch of one: one_state
+        out = np.empty(q2.shape)
+        if not entry.call(*(x.reshape(c.one) for x in xs), c.pack, c.work_one, out.reshape(c.one)):
             raise _bad(robot, names, xs)
         return out
     if flags == K.FORWARD:

@@ -155,3 +155,36 @@ def test_the_work_array_keeps_the_base_at_rest():
     np.testing.assert_array_equal(base[O.F_[0]:O.F_[-1] + 1].reshape(3, 4), np.eye(3, 4))
     assert not base[O.OW[0]:O.DV[-1] + 1].any()
     assert w.size == (n + 1) * O.RECORD_ONE + n * n + 2 * n
+
+
+def test_a_batch_of_one_takes_the_one_state_kernels_and_keeps_its_shape(load):
+    r = load("baxter")
+    rng = np.random.default_rng(8)
+    q, qd, qdd = r.sample(1, seed=8), rng.normal(size=(1, r.dof)), rng.normal(size=(1, r.dof))
+    one = _each(r, q[0], qd[0], qdd[0])
+    batch = _each(r, q, qd, qdd)
+    two = _each(r, np.vstack([q, q]), np.vstack([qd, qd]), np.vstack([qdd, qdd]))
+    for k in one:
+        assert batch[k].shape == (1,) + one[k].shape, k
+        np.testing.assert_array_equal(batch[k][0], one[k], err_msg=k)
+        np.testing.assert_array_equal(two[k][1], one[k], err_msg=k)      # the batch kernels
+    assert fast.link_poses(r, q).shape == (1, r.dof, 4, 4)
+
+
+def test_threads_share_a_robot_safely(load):
+    """The kernels hold the GIL, so threads calling one robot (one work array) never overlap."""
+    from concurrent.futures import ThreadPoolExecutor
+    r = load("panda")
+    rng = np.random.default_rng(9)
+    Q, QD = r.sample(8, seed=9), rng.normal(size=(8, r.dof))
+    want = [(fast.mass_matrix(r, q), fast.inverse_dynamics(r, q, v, v)) for q, v in zip(Q, QD)]
+
+    def work(k):
+        for _ in range(300):
+            M, tau = fast.mass_matrix(r, Q[k]), fast.inverse_dynamics(r, Q[k], QD[k], QD[k])
+            if not (np.array_equal(M, want[k][0]) and np.array_equal(tau, want[k][1])):
+                return False
+        return True
+
+    with ThreadPoolExecutor(4) as pool:
+        assert all(pool.map(work, range(8)))
