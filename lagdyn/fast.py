@@ -16,8 +16,9 @@ onto sums over subtrees, accumulated once from the tips:
 
 Q̄, Ω and Ω̇ are twist matrices [[ŵ, v], [0, 0]] and J̄ is [[Σ, h], [hᵀ, m]], so each is kept as
 its few numbers (w, v; Σ, h, m); lagdyn.kernels writes those formulas out in short passes,
-vectorised over samples. Every function here takes states of shape (n,) or (B, n)
-(see lagdyn.states for what is accepted) and returns the matching batch.
+vectorised over samples, and lagdyn.one_state once more for one state, scalar (the same
+numbers, bit for bit). Every function here takes states of shape (n,) or (B, n) (see
+lagdyn.states for what is accepted) and returns the matching batch.
 """
 from __future__ import annotations
 

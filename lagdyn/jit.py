@@ -147,8 +147,9 @@ def stop() -> None:
 
 def kernel(f=None, *, inline: bool = False):
     """numba.njit(cache=True) without fastmath: results must equal the literal path's.
-    inline: numba inlines the function into each caller (a per-joint step, whose call would
-    cost more than its arithmetic: array arguments are reference-counted on every call)."""
+    inline: numba inlines the function into each caller, at the IR level: one_state's pass
+    into each entry, where the entry's flags become constants, and kernels.sincos into the lanes
+    of the batch kernels and into one_state (a call costs more than sin and cos themselves)."""
     if f is None:
         return lambda g: kernel(g, inline=inline)
     return numba.njit(cache=True, fastmath=False, error_model="numpy",

@@ -79,7 +79,7 @@ def compile_all(part: str = "", background: bool = False) -> None:
         r.inverse_dynamics(x, x, x)
     if part in ("", "derived"):
         r.coriolis_matrix(x, x), r.forward_dynamics(x, x, x)
-    print("compiled", 2, flush=True)
+    print("cached: the batch kernels", flush=True)
     if background and hasattr(os, "nice"):
         os.nice(19)
     one = {"mass": lambda: r.mass_matrix(zero), "gravity": lambda: r.gravity(zero),
@@ -88,4 +88,4 @@ def compile_all(part: str = "", background: bool = False) -> None:
            "forward_dynamics": lambda: r.forward_dynamics(zero, zero, zero)}
     for name in (ONE_STATE[part] if part else one):
         one[name]()
-    print("compiled", 1, flush=True)
+    print("cached: the one-state kernels", flush=True)
