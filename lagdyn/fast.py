@@ -86,27 +86,28 @@ _NO_VEC = np.empty((0, 0, 0))
 
 
 class _Entry:
-    """A one-state kernel (lagdyn.one_state) called through the compiled function of its one
-    signature, compiled (or loaded from numba's cache) on the first call.
+    """A one-state quantity: one_state.evaluate compiled for its one signature (its literal
+    flags, None where it takes no argument: one_state.SIGNATURES) on the first call, or loaded
+    from numba's cache, then called through that compiled function directly.
 
     numba's dispatcher types every argument on each call (about 0.2 µs for five arrays); here
     each state has been checked to be a float64 ndarray of the robot's shape (the signature
     takes any strides and writability) and the other arguments are lagdyn's own."""
-    __slots__ = ("kernel", "signature", "call")
+    __slots__ = ("signature", "call")
 
-    def __init__(self, kernel, signature):
-        self.kernel, self.signature, self.call = kernel, signature, self._first
+    def __init__(self, quantity):
+        self.signature = O.SIGNATURES[quantity][1]
+        self.call = self._first
 
     def _first(self, *args):
-        compile_ = getattr(self.kernel, "compile", None)        # none under NUMBA_DISABLE_JIT
-        self.call = self.kernel if compile_ is None else compile_(self.signature)
+        compile_ = getattr(O.evaluate, "compile", None)        # none under NUMBA_DISABLE_JIT
+        self.call = O.evaluate if compile_ is None else compile_(self.signature)
         return self.call(*args)
 
 
 _evaluate = K.evaluate
 _one_mass, _one_gravity, _one_coriolis, _one_tau, _one_qdd = (
-    _Entry(getattr(O, k), O.SIGNATURES[k])
-    for k in ("mass", "gravity", "coriolis", "inverse_dynamics", "forward_dynamics"))
+    _Entry(k) for k in ("mass", "gravity", "coriolis", "inverse_dynamics", "forward_dynamics"))
 
 
 def _of_q(robot, flags, q, entry, shape):
@@ -117,7 +118,8 @@ def _of_q(robot, flags, q, entry, shape):
     B = 1 if x.ndim == 1 else x.shape[0]
     out = np.empty((B,) + shape)
     if entry is not None and B == 1:
-        ok = entry.call(x.reshape(c.one), c.pack, c.work_one, out[0])
+        M, v = (out[0], None) if flags == K.MASS else (None, out[0])
+        ok = entry.call(flags, x.reshape(c.one), None, None, c.pack, c.work_one, M, v)
     elif flags == K.GRAVITY:                     # vec (1, B, n)
         x2 = x.reshape(B, c.n)
         ok = _evaluate(flags, x2, x2, x2, c.pack, c.work, _NO_MAT, out.reshape((1, B, c.n)))
@@ -146,7 +148,7 @@ def mass_matrix(robot, q):
     c = robot.__dict__.get(_KEY) or arrays.of(robot)
     if type(q) is np.ndarray and q.dtype is _F64 and q.shape == c.one:
         M = np.empty(c.square)
-        if _one_mass.call(q, c.pack, c.work_one, M):
+        if _one_mass.call(K.MASS, q, None, None, c.pack, c.work_one, M, None):
             return M
         raise _bad(robot, _Q, (q,))
     return _of_q(robot, K.MASS, q, _one_mass, c.square)
@@ -157,7 +159,7 @@ def gravity(robot, q):
     c = robot.__dict__.get(_KEY) or arrays.of(robot)
     if type(q) is np.ndarray and q.dtype is _F64 and q.shape == c.one:
         G = np.empty(c.one)
-        if _one_gravity.call(q, c.pack, c.work_one, G):
+        if _one_gravity.call(K.GRAVITY, q, None, None, c.pack, c.work_one, None, G):
             return G
         raise _bad(robot, _Q, (q,))
     return _of_q(robot, K.GRAVITY, q, _one_gravity, c.one)
@@ -167,14 +169,15 @@ _Q, _QQD, _QQDQDD, _QQDTAU = ("q",), ("q", "qd"), ("q", "qd", "qdd"), ("q", "qd"
 
 
 def _vector(robot, flags, names, values, entry):
-    """A vector quantity of two or three states (kernels' flags; `entry` the one-state kernel
-    for it), each (n,) or (B, n), or anything lagdyn.states converts."""
+    """A vector quantity of two or three states (kernels' flags; `entry` its one-state
+    signature), each (n,) or (B, n), or anything lagdyn.states converts."""
     c, xs, single = _many(robot, names, values)
     q2, qd2 = xs[0], xs[1]
     third = xs[2] if len(xs) > 2 else qd2
     if single or len(q2) == 1:                   # one state, or a batch of one: one_state
         out = np.empty(q2.shape)
-        if not entry.call(*(x.reshape(c.one) for x in xs), c.pack, c.work_one, out.reshape(c.one)):
+        one = [x.reshape(c.one) for x in xs] + [None] * (3 - len(xs))     # q, q̇, q̈ or τ
+        if not entry.call(flags, *one, c.pack, c.work_one, None, out.reshape(c.one)):
             raise _bad(robot, names, xs)
         return out
     if flags == K.FORWARD:
@@ -188,7 +191,7 @@ def _vector(robot, flags, names, values, entry):
     return out[0]
 
 
-_TAU = K.FORCES | K.WITH_ACCELERATION | K.WITH_GRAVITY
+_TAU = O.TAU
 
 
 def coriolis(robot, q, qd):
@@ -197,7 +200,7 @@ def coriolis(robot, q, qd):
     if (type(q) is type(qd) is np.ndarray and q.dtype is qd.dtype is _F64
             and q.shape == qd.shape == c.one):
         out = np.empty(c.one)
-        if _one_coriolis.call(q, qd, c.pack, c.work_one, out):
+        if _one_coriolis.call(K.FORCES, q, qd, None, c.pack, c.work_one, None, out):
             return out
         raise _bad(robot, _QQD, (q, qd))
     return _vector(robot, K.FORCES, _QQD, (q, qd), _one_coriolis)
@@ -209,7 +212,7 @@ def inverse_dynamics(robot, q, qd, qdd):
     if (type(q) is type(qd) is type(qdd) is np.ndarray and q.dtype is qd.dtype is qdd.dtype is _F64
             and q.shape == qd.shape == qdd.shape == c.one):
         out = np.empty(c.one)
-        if _one_tau.call(q, qd, qdd, c.pack, c.work_one, out):
+        if _one_tau.call(_TAU, q, qd, qdd, c.pack, c.work_one, None, out):
             return out
         raise _bad(robot, _QQDQDD, (q, qd, qdd))
     return _vector(robot, _TAU, _QQDQDD, (q, qd, qdd), _one_tau)
@@ -222,7 +225,7 @@ def forward_dynamics(robot, q, qd, tau):
     if (type(q) is type(qd) is type(tau) is np.ndarray and q.dtype is qd.dtype is tau.dtype is _F64
             and q.shape == qd.shape == tau.shape == c.one):
         out = np.empty(c.one)
-        if _one_qdd.call(q, qd, tau, c.pack, c.work_one, out):
+        if _one_qdd.call(K.FORWARD, q, qd, tau, c.pack, c.work_one, None, out):
             return out
         raise _bad(robot, _QQDTAU, (q, qd, tau))
     return _vector(robot, K.FORWARD, _QQDTAU, (q, qd, tau), _one_qdd)

@@ -91,7 +91,8 @@ class _Listener(event.Listener):
             if not _stack:
                 _saved[:] = [numba.config.OPT, numba.config.SLP_VECTORIZE]
                 _settings()
-            _stack.append([d.py_func.__name__, time.perf_counter(), 0.0])
+            name = d.py_func.__module__.rsplit(".", 1)[-1] + "." + d.py_func.__name__
+            _stack.append([name, time.perf_counter(), 0.0])
 
     def on_end(self, ev):
         d = ev.data["dispatcher"]
@@ -106,7 +107,8 @@ class _Listener(event.Listener):
 
 
 def compile_times() -> dict[str, float]:
-    """Seconds spent compiling each lagdyn kernel in this process (0 entries: loaded from cache)."""
+    """Seconds spent compiling each lagdyn kernel in this process, by module.kernel (no entry:
+    loaded from the cache); a kernel compiled for several signatures sums them."""
     return dict(_times)
 
 

@@ -47,21 +47,27 @@ HEAD_U, RECORD_U = _U(HEAD), _U(RECORD)
 PARENT_U, REVOLUTE_U, STANDARD_U, LM_U, MSUB_U = (_U(PARENT), _U(REVOLUTE), _U(STANDARD),
                                                   _U(LM), _U(MSUB))
 C_U, TWIST_U, LH_U, LS_U = _slots(C_, 12), _slots(TWIST, 6), _slots(LH, 3), _slots(LS, 6)
-INERTIA = MASS | FORCES | FORWARD         # what needs Σ̄ of each link
-VELOCITIES = FORCES | FORWARD             # what needs Ω, Ω̇
-GRAVITIES = GRAVITY | WITH_GRAVITY | FORWARD
+GRAVITIES = GRAVITY | WITH_GRAVITY | FORWARD             # what adds G
 
 
-# -- the one signature of each entry (lagdyn.fast compiles it on first use) -------------------
+# -- the one compiled signature of each quantity (lagdyn.fast compiles it on first use): the
+# flags a literal, and None for each argument the quantity does not use -------------------------
 STATE = types.Array(types.float64, 1, "A", readonly=True, aligned=False)   # q, q̇, q̈, τ: any 1-D float64
 _PACK = types.Array(types.float64, 1, "C", readonly=True)      # lagdyn.arrays' constants
-_VEC, _MAT = types.float64[::1], types.float64[:, ::1]
-SIGNATURES = {
-    "mass": (STATE, _PACK, _VEC, _MAT),
-    "gravity": (STATE, _PACK, _VEC, _VEC),
-    "coriolis": (STATE, STATE, _PACK, _VEC, _VEC),
-    "inverse_dynamics": (STATE, STATE, STATE, _PACK, _VEC, _VEC),
-    "forward_dynamics": (STATE, STATE, STATE, _PACK, _VEC, _VEC),
+_VEC, _MAT, _NONE = types.float64[::1], types.float64[:, ::1], types.none
+
+
+def _signature(flags, qd, qdd, M, v):
+    return (types.IntegerLiteral(flags), STATE, qd, qdd, _PACK, _VEC, M, v)
+
+
+TAU = FORCES | WITH_ACCELERATION | WITH_GRAVITY
+SIGNATURES = {                 # quantity: (flags, signature); the call is evaluate(flags, q, qd, qdd, pack, w, M, v)
+    "mass": (MASS, _signature(MASS, _NONE, _NONE, _MAT, _NONE)),
+    "gravity": (GRAVITY, _signature(GRAVITY, _NONE, _NONE, _NONE, _VEC)),
+    "coriolis": (FORCES, _signature(FORCES, STATE, _NONE, _NONE, _VEC)),
+    "inverse_dynamics": (TAU, _signature(TAU, STATE, STATE, _NONE, _VEC)),
+    "forward_dynamics": (FORWARD, _signature(FORWARD, STATE, STATE, _NONE, _VEC)),
 }
 
 
@@ -74,60 +80,22 @@ def work(n: int) -> np.ndarray:
     return w
 
 
-# -- the entries: one kernel per quantity, each the one pass (`_pass`, inlined by numba) with its
-# flags as constants, so that each holds only the branches its quantity takes: on panda τ took
-# 1.4 µs a call so, 1.8 µs with one specialised `_pass` called, more with flags tested at run
-# time. Each returns False if a state it reads is not finite.
-
 @kernel
-def mass(q, pack, w, M):
-    """M(q) into M (n, n)."""
-    return _pass(MASS, q, q, q, pack, w, M, w[:0])
+def evaluate(flags, q, qd, qdd, pack, w, M, v):
+    """One state's quantity named by `flags`, for the states q (and q̇, q̈ or τ): M(q) into M
+    (MASS); into v: G(q) (GRAVITY), M q̈ + C (FORCES, WITH_ACCELERATION) plus G (WITH_GRAVITY),
+    or q̈ = M⁻¹ (τ − C − G) (FORWARD, τ the third state; M and C + G then go to the room `work`
+    keeps, and kernels' Cholesky solve). Returns False if a state it reads is not finite.
 
-
-@kernel
-def gravity(q, pack, w, G):
-    """G(q) into G (n,)."""
-    return _pass(GRAVITY, q, q, q, pack, w, w[:0].reshape((0, 0)), G)
-
-
-@kernel
-def coriolis(q, qd, pack, w, C):
-    """C(q, q̇) into C (n,)."""
-    return _pass(FORCES, q, qd, qd, pack, w, w[:0].reshape((0, 0)), C)
-
-
-@kernel
-def inverse_dynamics(q, qd, qdd, pack, w, tau):
-    """τ = M q̈ + C + G into tau (n,)."""
-    return _pass(FORCES | WITH_ACCELERATION | WITH_GRAVITY, q, qd, qdd, pack, w,
-                 w[:0].reshape((0, 0)), tau)
-
-
-@kernel
-def forward_dynamics(q, qd, tau, pack, w, qdd):
-    """q̈ = M⁻¹ (τ − C − G) into qdd (n,): M and C + G from the pass, then kernels' Cholesky solve."""
+    One pass: forward over the joints (F, Q̄, J̄, Ω, Ω̇, force block), subtree sums, then
+    (M q̈ + C)_i = Tr(F̃_i Q̄_iᵀ), G_i = −g · Q̄_i J̃_i e₄ and m_ij (`_mass`). Compiled once per
+    quantity (SIGNATURES): an argument the quantity does not use is None, and numba drops the
+    branches that test it (`is None`) before it types them; `flags` is a literal, so LLVM drops
+    the others. A call with that state alone costs, on panda, 1.3 µs for M and 1.4 µs for τ."""
     n = q.shape[0]
-    x = (n + 1) * RECORD_ONE                     # the room `work` keeps: M, C + G, τ
-    M, bias, t = w[x:x + n * n].reshape((n, n)), w[x + n * n:x + n * n + n], w[x + n * n + n:]
-    ok = _pass(FORWARD, q, qd, tau, pack, w, M, bias)
-    for i in range(n):                           # τ copied: the solve's types are the batch's
-        t[i] = tau[i]
-    _cholesky_solve(M, t, bias, qdd)
-    return ok
-
-
-@kernel(inline=True)
-def _pass(flags, q, qd, qdd, pack, w, M, v):
-    """The one-state pass: forward over the joints (F, Q̄, J̄, Ω, Ω̇, force block), subtree sums,
-    then M (MASS or FORWARD) into M and G (GRAVITY), M q̈ + C (FORCES, WITH_ACCELERATION) plus
-    G (WITH_GRAVITY), or C + G (FORWARD) into v: (M q̈ + C)_i = Tr(F̃_i Q̄_iᵀ), G_i = −g · Q̄_i J̃_i e₄."""
-    n = q.shape[0]
-    inertia = (flags & INERTIA) != 0
-    velocities = (flags & VELOCITIES) != 0
     accel = (flags & WITH_ACCELERATION) != 0
     gravities = (flags & GRAVITIES) != 0
-    third = (flags & (WITH_ACCELERATION | FORWARD)) != 0       # q̈ or τ is read
+    forward = (flags & FORWARD) != 0
     ok = True
     for i in range(n):                           # cos q, sin q of every joint first: independent
         x = _U(i) * RECORD_ONE_U               # chains the processor overlaps
@@ -140,13 +108,14 @@ def _pass(flags, q, qd, qdd, pack, w, M, v):
                 w[x + SIN_U], w[x + COS_U] = np.sin(t), np.cos(t)
         else:
             w[x + COS_U], w[x + SIN_U] = 1.0, 0.0
-    if velocities:
+    if qd is not None:
         for i in range(n):
             t = qd[i]
             ok &= (t - t) == 0.0
-            if third:
-                t = qdd[i]
-                ok &= (t - t) == 0.0
+    if qdd is not None:
+        for i in range(n):
+            t = qdd[i]
+            ok &= (t - t) == 0.0
     for i in range(n):                           # joint i's record from its parent's
         r = HEAD_U + _U(i) * RECORD_U
         p = int(pack[r + PARENT_U])
@@ -206,7 +175,7 @@ def _pass(flags, q, qd, qdd, pack, w, M, v):
         k1 = r10 * h0 + r11 * h1 + r12 * h2 + m * o1
         k2 = r20 * h0 + r21 * h1 + r22 * h2 + m * o2
         w[x + H_[0]], w[x + H_[1]], w[x + H_[2]] = k0, k1, k2
-        if inertia:                              # Σ̄ = R Σ Rᵀ + o (R h)ᵀ + (R h) oᵀ + m o oᵀ
+        if M is not None or qd is not None:      # Σ̄ = R Σ Rᵀ + o (R h)ᵀ + (R h) oᵀ + m o oᵀ
             e0, e1, e2 = k0 - m * o0, k1 - m * o1, k2 - m * o2      # R h, as the batch kernels have it
             sxx, syy, szz = pack[r + LS_U[0]], pack[r + LS_U[1]], pack[r + LS_U[2]]
             sxy, sxz, syz = pack[r + LS_U[3]], pack[r + LS_U[4]], pack[r + LS_U[5]]
@@ -227,8 +196,11 @@ def _pass(flags, q, qd, qdd, pack, w, M, v):
             syz = t10 * r20 + t11 * r21 + t12 * r22 + o1 * e2 + e1 * o2 + m * o1 * o2
             w[x + S_[0]], w[x + S_[1]], w[x + S_[2]] = sxx, syy, szz
             w[x + S_[3]], w[x + S_[4]], w[x + S_[5]] = sxy, sxz, syz
-            if velocities:
-                s, a = qd[i], qdd[i] if accel else 0.0
+            if qd is not None:
+                s, a = qd[i], 0.0
+                if qdd is not None:
+                    if accel:
+                        a = qdd[i]
                 a0, a1, a2 = w[y + OW[0]], w[y + OW[1]], w[y + OW[2]]        # Ω_p
                 b0, b1, b2 = w[y + OV[0]], w[y + OV[1]], w[y + OV[2]]
                 qw0 = a1 * W2 - a2 * W1                      # Q̄̇_i = [Ω_p, Q̄_i]
@@ -275,17 +247,17 @@ def _pass(flags, q, qd, qdd, pack, w, M, v):
             x, y = _U(i) * RECORD_ONE_U, _U(p) * RECORD_ONE_U
             for s in range(N9):               # Σ̃, h̃: adjacent
                 w[y + S_[0] + s] += w[x + S_[0] + s]
-            if velocities:
+            if qd is not None:
                 for s in range(N12):
                     w[y + FF[0] + s] += w[x + FF[0] + s]
-    if flags & (MASS | FORWARD):
+    if M is not None:
         _mass(n, pack, w, M)
-    if velocities or gravities:
+    if v is not None:
         g0, g1, g2 = pack[1], pack[2], pack[3]
         for i in range(n):
             x = _U(i) * RECORD_ONE_U
             t = 0.0
-            if velocities:                       # Tr(F̃ Q̄ᵀ) = W · (F̃₂₁ − F̃₁₂, F̃₀₂ − F̃₂₀, F̃₁₀ − F̃₀₁) + V · F̃_{:,3}
+            if qd is not None:                       # Tr(F̃ Q̄ᵀ) = W · (F̃₂₁ − F̃₁₂, F̃₀₂ − F̃₂₀, F̃₁₀ − F̃₀₁) + V · F̃_{:,3}
                 t = (w[x + W_[0]] * (w[x + FF[9]] - w[x + FF[6]])
                      + w[x + W_[1]] * (w[x + FF[2]] - w[x + FF[8]])
                      + w[x + W_[2]] * (w[x + FF[4]] - w[x + FF[1]])
@@ -299,6 +271,15 @@ def _pass(flags, q, qd, qdd, pack, w, M, v):
                       + g1 * (w2 * h0 - w0 * h2 + mi * w[x + V_[1]])
                       + g2 * (w0 * h1 - w1 * h0 + mi * w[x + V_[2]]))
             v[i] = t
+        if qdd is not None:
+            if forward:                          # q̈ = M⁻¹ (τ − v)
+                x0 = (n + 1) * RECORD_ONE        # the room `work` keeps: M, C + G, τ
+                Mf = w[x0:x0 + n * n].reshape((n, n))
+                bias, tau = w[x0 + n * n:x0 + n * n + n], w[x0 + n * n + n:x0 + n * n + 2 * n]
+                _mass(n, pack, w, Mf)
+                for i in range(n):               # copies: the solve's types are the batch's
+                    bias[i], tau[i] = v[i], qdd[i]
+                _cholesky_solve(Mf, tau, bias, v)
     return ok
 
 

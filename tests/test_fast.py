@@ -101,7 +101,8 @@ print(json.dumps(out))
 
 def test_each_kernel_compiles_once_and_joins_the_lanes(tmp_path):
     """From an empty cache, the API's batch and one-state calls compile each kernel for one
-    argument type only (a literal argument would make a second), and the kernels that carry
+    argument type only (a literal argument would make a second), but for one_state.evaluate's
+    one per quantity, and the kernels that carry
     the arithmetic are mostly packed instructions (v...pd: four samples at once), not scalar
     ones (v...sd): a signed index or a runtime stride would silently lose that."""
     env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path)}
@@ -109,10 +110,10 @@ def test_each_kernel_compiles_once_and_joins_the_lanes(tmp_path):
                          text=True, timeout=600)
     assert res.returncode == 0, res.stderr[-2000:]
     kernels = json.loads(res.stdout.splitlines()[-1])
-    entries = {"one_state." + k for k in ("mass", "gravity", "coriolis", "inverse_dynamics",
-                                          "forward_dynamics")}
-    assert {"kernels.evaluate", "kernels.kinematics", "kernels._mass_into"} | entries <= set(kernels)
-    assert {k: v[0] for k, v in kernels.items() if v[0] != 1} == {}
+    assert {"kernels.evaluate", "kernels.kinematics", "kernels._mass_into", "one_state.evaluate",
+            "one_state._mass"} <= set(kernels)
+    # one_state.evaluate: one signature per quantity (one_state.SIGNATURES), as the API needs
+    assert {k: v[0] for k, v in kernels.items() if v[0] != 1} == {"one_state.evaluate": 5}
     for name in ("kinematics", "_mass_into", "_velocities", "_forces", "_gravity",
                  "_inertia_times_omega", "_qdot_times_composite", "_trace_into"):
         packed, scalar = kernels["kernels." + name][1:]

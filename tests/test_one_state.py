@@ -1,6 +1,6 @@
-"""lagdyn.one_state: the one-state kernels give a batch of one's numbers bit for bit, for any
-robot, state and array kind; they refuse a state that is not finite; the path of a generator
-given apart from the motion agrees with the along-z path; each compiles once."""
+"""lagdyn.one_state: the one-state kernel gives a batch of one's numbers bit for bit, for any
+robot, state and array kind; it refuses a state that is not finite; the path of a generator
+given apart from the motion agrees with the along-z path; it compiles once per quantity."""
 from __future__ import annotations
 
 import numpy as np
@@ -95,8 +95,7 @@ def test_any_strides_and_writability_give_the_same_numbers(load):
         got = _each(r, a, b, c)
         for k in want:
             np.testing.assert_array_equal(got[k], want[k], err_msg=k)
-    for entry in (fast._one_mass, fast._one_gravity, fast._one_coriolis, fast._one_tau, fast._one_qdd):
-        assert len(entry.kernel.overloads) == 1, entry.kernel.signatures
+    assert len(O.evaluate.overloads) == len(O.SIGNATURES), O.evaluate.signatures    # no more
 
 
 _READS = {                     # quantity: (its call on states s, how many states it reads)
