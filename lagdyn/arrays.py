@@ -91,7 +91,7 @@ class Compiled:
     """What the kernels read of one robot: its size and result shapes, its constants,
     and the work arrays they compute in (kernels.work for batches, one_state.work for one
     state), so that a call allocates only its result."""
-    __slots__ = ("n", "one", "row", "square", "pack", "work", "work_one")
+    __slots__ = ("n", "one", "row", "square", "pack", "work", "work_one", "scratch")
 
     def __init__(self, robot):
         n = self.n = robot.dof
@@ -99,6 +99,7 @@ class Compiled:
         self.pack = build(robot)
         self.work = K.work(robot.dof)
         self.work_one = one_state.work(robot.dof)
+        self.scratch = np.empty(self.square)            # one state's M, factored for q̈
 
 
 def of(robot) -> Compiled:

@@ -177,7 +177,8 @@ def _vector(robot, flags, names, values, entry):
     if single or len(q2) == 1:                   # one state, or a batch of one: one_state
         out = np.empty(q2.shape)
         one = [x.reshape(c.one) for x in xs] + [None] * (3 - len(xs))     # q, q̇, q̈ or τ
-        if not entry.call(flags, *one, c.pack, c.work_one, None, out.reshape(c.one)):
+        scratch = c.scratch if flags == K.FORWARD else None
+        if not entry.call(flags, *one, c.pack, c.work_one, scratch, out.reshape(c.one)):
             raise _bad(robot, names, xs)
         return out
     if flags == K.FORWARD:
@@ -225,7 +226,7 @@ def forward_dynamics(robot, q, qd, tau):
     if (type(q) is type(qd) is type(tau) is np.ndarray and q.dtype is qd.dtype is tau.dtype is _F64
             and q.shape == qd.shape == tau.shape == c.one):
         out = np.empty(c.one)
-        if _one_qdd.call(K.FORWARD, q, qd, tau, c.pack, c.work_one, None, out):
+        if _one_qdd.call(K.FORWARD, q, qd, tau, c.pack, c.work_one, c.scratch, out):
             return out
         raise _bad(robot, _QQDTAU, (q, qd, tau))
     return _vector(robot, K.FORWARD, _QQDTAU, (q, qd, tau), _one_qdd)

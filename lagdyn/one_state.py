@@ -67,15 +67,15 @@ SIGNATURES = {                 # quantity: (flags, signature); the call is evalu
     "gravity": (GRAVITY, _signature(GRAVITY, _NONE, _NONE, _NONE, _VEC)),
     "coriolis": (FORCES, _signature(FORCES, STATE, _NONE, _NONE, _VEC)),
     "inverse_dynamics": (TAU, _signature(TAU, STATE, STATE, _NONE, _VEC)),
-    "forward_dynamics": (FORWARD, _signature(FORWARD, STATE, STATE, _NONE, _VEC)),
+    "forward_dynamics": (FORWARD, _signature(FORWARD, STATE, STATE, _MAT, _VEC)),   # M: scratch
 }
 
 
 def work(n: int) -> np.ndarray:
     """A work array for one state of a robot of n joints: n joint records, the base's (F = 1,
-    Ω = Ω̇ = 0), which a root reads as its parent's, then room for forward_dynamics' M (n²),
-    C + G and τ."""
-    w = np.zeros((n + 1) * RECORD_ONE + n * n + 2 * n)
+    Ω = Ω̇ = 0), which a root reads as its parent's, then room for forward_dynamics' C + G and τ
+    (its M goes to a scratch matrix the caller passes: lagdyn.arrays.Compiled.scratch)."""
+    w = np.zeros((n + 1) * RECORD_ONE + 2 * n)
     w[n * RECORD_ONE + np.array([0, 5, 10])] = 1.0      # the base's F
     return w
 
@@ -84,8 +84,8 @@ def work(n: int) -> np.ndarray:
 def evaluate(flags, q, qd, qdd, pack, w, M, v):
     """One state's quantity named by `flags`, for the states q (and q̇, q̈ or τ): M(q) into M
     (MASS); into v: G(q) (GRAVITY), M q̈ + C (FORCES, WITH_ACCELERATION) plus G (WITH_GRAVITY),
-    or q̈ = M⁻¹ (τ − C − G) (FORWARD, τ the third state; M and C + G then go to the room `work`
-    keeps, and kernels' Cholesky solve). Returns False if a state it reads is not finite.
+    or q̈ = M⁻¹ (τ − C − G) (FORWARD, τ the third state, M a scratch matrix: kernels' Cholesky
+    solve, C + G in the room `work` keeps). Returns False if a state it reads is not finite.
 
     One pass: forward over the joints (F, Q̄, J̄, Ω, Ω̇, force block), subtree sums, then
     (M q̈ + C)_i = Tr(F̃_i Q̄_iᵀ), G_i = −g · Q̄_i J̃_i e₄ and m_ij (`_mass`). Compiled once per
@@ -271,19 +271,18 @@ def evaluate(flags, q, qd, qdd, pack, w, M, v):
                       + g1 * (w2 * h0 - w0 * h2 + mi * w[x + V_[1]])
                       + g2 * (w0 * h1 - w1 * h0 + mi * w[x + V_[2]]))
             v[i] = t
-        if qdd is not None:
-            if forward:                          # q̈ = M⁻¹ (τ − v)
-                x0 = (n + 1) * RECORD_ONE        # the room `work` keeps: M, C + G, τ
-                Mf = w[x0:x0 + n * n].reshape((n, n))
-                bias, tau = w[x0 + n * n:x0 + n * n + n], w[x0 + n * n + n:x0 + n * n + 2 * n]
-                _mass(n, pack, w, Mf)
-                for i in range(n):               # copies: the solve's types are the batch's
-                    bias[i], tau[i] = v[i], qdd[i]
-                _cholesky_solve(Mf, tau, bias, v)
+        if M is not None:
+            if qdd is not None:
+                if forward:                      # q̈ = M⁻¹ (τ − v)
+                    x0 = (n + 1) * RECORD_ONE    # the room `work` keeps: C + G, τ
+                    bias, tau = w[x0:x0 + n], w[x0 + n:x0 + 2 * n]
+                    for i in range(n):           # copies: the solve's types are the batch's
+                        bias[i], tau[i] = v[i], qdd[i]
+                    _cholesky_solve(M, tau, bias, v)
     return ok
 
 
-@kernel
+@kernel(inline=True)
 def _mass(n, pack, w, M):
     """m_ij = W_j·a_i + V_j·b_i for j on the path to i (and m_ji = m_ij), a_i = tr(Σ̃) W_i − Σ̃ W_i
     + h̃ × V_i, b_i = m̃ V_i − h̃ × W_i; 0 for i, j on different branches."""

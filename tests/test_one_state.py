@@ -153,7 +153,7 @@ def test_the_work_array_keeps_the_base_at_rest():
     base = w[n * O.RECORD_ONE:(n + 1) * O.RECORD_ONE]
     np.testing.assert_array_equal(base[O.F_[0]:O.F_[-1] + 1].reshape(3, 4), np.eye(3, 4))
     assert not base[O.OW[0]:O.DV[-1] + 1].any()
-    assert w.size == (n + 1) * O.RECORD_ONE + n * n + 2 * n
+    assert w.size == (n + 1) * O.RECORD_ONE + 2 * n
 
 
 def test_a_batch_of_one_takes_the_one_state_kernels_and_keeps_its_shape(load):
