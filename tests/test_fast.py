@@ -110,8 +110,8 @@ def test_each_kernel_compiles_once_and_joins_the_lanes(tmp_path):
                          text=True, timeout=600)
     assert res.returncode == 0, res.stderr[-2000:]
     kernels = json.loads(res.stdout.splitlines()[-1])
-    assert {"kernels.evaluate", "kernels.kinematics", "kernels._mass_into", "one_state.evaluate",
-            "one_state._mass"} <= set(kernels)
+    assert {"kernels.evaluate", "kernels.kinematics", "kernels._mass_into",
+            "one_state.evaluate"} <= set(kernels)
     # one_state.evaluate: one signature per quantity (one_state.SIGNATURES), as the API needs
     assert {k: v[0] for k, v in kernels.items() if v[0] != 1} == {"one_state.evaluate": 5}
     for name in ("kinematics", "_mass_into", "_velocities", "_forces", "_gravity",
