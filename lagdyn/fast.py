@@ -96,7 +96,7 @@ class _Entry:
     __slots__ = ("signature", "call")
 
     def __init__(self, quantity):
-        self.signature = O.SIGNATURES[quantity][1]
+        self.signature = O.SIGNATURES[quantity]
         self.call = self._first
 
     def _first(self, *args):

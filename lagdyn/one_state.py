@@ -9,9 +9,10 @@ The formulas, symbols and constants (lagdyn.arrays) are those of lagdyn.kernels,
 the same order of operations, with the same sin and cos (kernels.sincos): one state gives a
 batch of one's numbers bit for bit (tests/test_one_state.py).
 
-States are 1-D float64 arrays of any strides and writability (one compiled signature for all:
-lagdyn.fast passes the user's array as it is); results are written into arrays the caller
-allocates. Indices are unsigned, so that no load carries numba's negative-index fix-up.
+States are 1-D float64 arrays of any strides, alignment and writability (one compiled
+signature for all of them: lagdyn.fast passes the user's array as it is); results are written
+into arrays the caller allocates. Indices are unsigned, so that no load carries numba's
+negative-index fix-up.
 """
 from __future__ import annotations
 
@@ -62,12 +63,12 @@ def _signature(flags, qd, qdd, M, v):
 
 
 TAU = FORCES | WITH_ACCELERATION | WITH_GRAVITY
-SIGNATURES = {                 # quantity: (flags, signature); the call is evaluate(flags, q, qd, qdd, pack, w, M, v)
-    "mass": (MASS, _signature(MASS, _NONE, _NONE, _MAT, _NONE)),
-    "gravity": (GRAVITY, _signature(GRAVITY, _NONE, _NONE, _NONE, _VEC)),
-    "coriolis": (FORCES, _signature(FORCES, STATE, _NONE, _NONE, _VEC)),
-    "inverse_dynamics": (TAU, _signature(TAU, STATE, STATE, _NONE, _VEC)),
-    "forward_dynamics": (FORWARD, _signature(FORWARD, STATE, STATE, _MAT, _VEC)),   # M: scratch
+SIGNATURES = {                 # of evaluate(flags, q, qd, qdd, pack, w, M, v), by quantity
+    "mass": _signature(MASS, _NONE, _NONE, _MAT, _NONE),
+    "gravity": _signature(GRAVITY, _NONE, _NONE, _NONE, _VEC),
+    "coriolis": _signature(FORCES, STATE, _NONE, _NONE, _VEC),
+    "inverse_dynamics": _signature(TAU, STATE, STATE, _NONE, _VEC),
+    "forward_dynamics": _signature(FORWARD, STATE, STATE, _MAT, _VEC),     # M: a scratch matrix
 }
 
 
@@ -98,7 +99,7 @@ def evaluate(flags, q, qd, qdd, pack, w, M, v):
     forward = (flags & FORWARD) != 0
     ok = True
     for i in range(n):                           # cos q, sin q of every joint first: independent
-        x = _U(i) * RECORD_ONE_U               # chains the processor overlaps
+        x = _U(i) * RECORD_ONE_U                 # chains the processor overlaps
         t = q[i]
         ok &= (t - t) == 0.0                     # finite: t − t is 0 exactly then
         if pack[HEAD_U + _U(i) * RECORD_U + REVOLUTE_U] > 0.5:
@@ -124,7 +125,7 @@ def evaluate(flags, q, qd, qdd, pack, w, M, v):
         rv = pack[r + REVOLUTE_U]
         pv = 1.0 - rv
         cq, sq = w[x + COS_U], w[x + SIN_U]
-        dq = pv * q[i]                               # the slide of a prismatic joint, else 0
+        dq = pv * q[i]                           # the slide of a prismatic joint, else 0
         c00, c01, c02, c03 = pack[r + C_U[0]], pack[r + C_U[1]], pack[r + C_U[2]], pack[r + C_U[3]]
         c10, c11, c12, c13 = pack[r + C_U[4]], pack[r + C_U[5]], pack[r + C_U[6]], pack[r + C_U[7]]
         c20, c21, c22, c23 = pack[r + C_U[8]], pack[r + C_U[9]], pack[r + C_U[10]], pack[r + C_U[11]]
@@ -152,12 +153,12 @@ def evaluate(flags, q, qd, qdd, pack, w, M, v):
         w[x + F_[0]], w[x + F_[1]], w[x + F_[2]], w[x + F_[3]] = r00, r01, r02, o0
         w[x + F_[4]], w[x + F_[5]], w[x + F_[6]], w[x + F_[7]] = r10, r11, r12, o1
         w[x + F_[8]], w[x + F_[9]], w[x + F_[10]], w[x + F_[11]] = r20, r21, r22, o2
-        if pack[r + STANDARD_U] > 0.5:             # Q̄_i along F_i's z: (z, o × z) revolute, (0, z) prismatic
+        if pack[r + STANDARD_U] > 0.5:           # Q̄_i along F_i's z: (z, o × z) revolute, (0, z) prismatic
             W0, W1, W2 = rv * r02, rv * r12, rv * r22
             V0 = rv * (o1 * r22 - o2 * r12) + pv * r02
             V1 = rv * (o2 * r02 - o0 * r22) + pv * r12
             V2 = rv * (o0 * r12 - o1 * r02) + pv * r22
-        else:                                        # Q̄_i = Ad(F_p) Q_i: W = R_p w', V = R_p v' + o_p × W
+        else:                                    # Q̄_i = Ad(F_p) Q_i: W = R_p w', V = R_p v' + o_p × W
             t0, t1, t2 = pack[r + TWIST_U[0]], pack[r + TWIST_U[1]], pack[r + TWIST_U[2]]
             u0, u1, u2 = pack[r + TWIST_U[3]], pack[r + TWIST_U[4]], pack[r + TWIST_U[5]]
             W0 = f00 * t0 + f01 * t1 + f02 * t2
@@ -245,11 +246,11 @@ def evaluate(flags, q, qd, qdd, pack, w, M, v):
         p = int(pack[HEAD_U + _U(i) * RECORD_U + PARENT_U])
         if p >= 0:
             x, y = _U(i) * RECORD_ONE_U, _U(p) * RECORD_ONE_U
-            for s in range(N9):               # Σ̃, h̃: adjacent
-                w[y + S_[0] + s] += w[x + S_[0] + s]
+            for k in range(N9):                  # Σ̃, h̃: adjacent
+                w[y + S_[0] + k] += w[x + S_[0] + k]
             if qd is not None:
-                for s in range(N12):
-                    w[y + FF[0] + s] += w[x + FF[0] + s]
+                for k in range(N12):
+                    w[y + FF[0] + k] += w[x + FF[0] + k]
     if M is not None:
         _mass(n, pack, w, M)
     if v is not None:
@@ -257,7 +258,8 @@ def evaluate(flags, q, qd, qdd, pack, w, M, v):
         for i in range(n):
             x = _U(i) * RECORD_ONE_U
             t = 0.0
-            if qd is not None:                       # Tr(F̃ Q̄ᵀ) = W · (F̃₂₁ − F̃₁₂, F̃₀₂ − F̃₂₀, F̃₁₀ − F̃₀₁) + V · F̃_{:,3}
+            if qd is not None:
+                # (M q̈ + C)_i = Tr(F̃ Q̄ᵀ) = W · (F̃₂₁ − F̃₁₂, F̃₀₂ − F̃₂₀, F̃₁₀ − F̃₀₁) + V · F̃_{:,3}
                 t = (w[x + W_[0]] * (w[x + FF[9]] - w[x + FF[6]])
                      + w[x + W_[1]] * (w[x + FF[2]] - w[x + FF[8]])
                      + w[x + W_[2]] * (w[x + FF[4]] - w[x + FF[1]])
