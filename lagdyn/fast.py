@@ -92,7 +92,7 @@ class _Entry:
 
     numba's dispatcher types every argument on each call (about 0.2 µs for five arrays); here
     each state has been checked to be a float64 ndarray of the robot's shape (the signature
-    takes any strides and writability) and the other arguments are lagdyn's own."""
+    takes any strides, alignment and writability) and the other arguments are lagdyn's own."""
     __slots__ = ("signature", "call")
 
     def __init__(self, quantity):
@@ -181,12 +181,9 @@ def _vector(robot, flags, names, values, entry):
         if not entry.call(flags, *one, c.pack, c.work_one, scratch, out.reshape(c.one)):
             raise _bad(robot, names, xs)
         return out
-    if flags == K.FORWARD:
-        out = np.empty((1,) + q2.shape)
-        ok = K.evaluate_derived(flags, q2, qd2, third, c.pack, c.work, _NO_MAT, out)
-    else:
-        out = np.empty((1,) + q2.shape)
-        ok = _evaluate(flags, q2, qd2, third, c.pack, c.work, _NO_MAT, out)
+    out = np.empty((1,) + q2.shape)
+    entry_point = K.evaluate_derived if flags == K.FORWARD else _evaluate
+    ok = entry_point(flags, q2, qd2, third, c.pack, c.work, _NO_MAT, out)
     if not ok:
         raise _bad(robot, names, xs)
     return out[0]
