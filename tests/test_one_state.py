@@ -14,7 +14,6 @@ from reference.bench import chain
 from strategies import examples, states
 
 ROBOTS = ("course_rp", "pendulum", "puma560_mdh", "panda", "ur5", "baxter")
-_PUMA = __import__("lagdyn").load("puma560")
 
 
 def _mixed_chain():
@@ -35,11 +34,19 @@ def _each(r, q, qd, qdd):
             "tau": fast.inverse_dynamics(r, q, qd, qdd), "qdd": fast.forward_dynamics(r, q, qd, qdd)}
 
 
+def _batch_row(r, q, qd, qdd):
+    """Each quantity of the state (q, q̇, q̈) computed by the batch kernels: row 0 of a batch of
+    two (a batch of one would take the one-state kernel too)."""
+    other = [np.roll(x, 1) for x in (q, qd, qdd)]
+    two = _each(r, *(np.vstack([x, y]) for x, y in zip((q, qd, qdd), other)))
+    return {k: v[0] for k, v in two.items()}
+
+
 def _same_as_a_batch_of_one(r, q, qd, qdd):
     one = _each(r, q, qd, qdd)
-    batch = _each(r, q[None], qd[None], qdd[None])
+    batch = _batch_row(r, q, qd, qdd)
     for k in one:
-        np.testing.assert_array_equal(one[k], batch[k][0], err_msg=k)
+        np.testing.assert_array_equal(one[k], batch[k], err_msg=k)
     return one
 
 
@@ -63,10 +70,10 @@ def test_prismatic_joints_and_long_chains():
 
 
 @settings(max_examples=examples(0.5))
-@given(st.floats(K.SINCOS_BOUND * 0.999, 1e15), st.booleans())
-def test_angles_beyond_the_exact_reduction(t, negative):
+@given(t=st.floats(K.SINCOS_BOUND * 0.999, 1e15), negative=st.booleans())
+def test_angles_beyond_the_exact_reduction(load, t, negative):
     """|q| past kernels.SINCOS_BOUND: libm's sin and cos, in both paths alike."""
-    r = _PUMA
+    r = load("puma560")
     q = np.full(r.dof, -t if negative else t)
     one = _same_as_a_batch_of_one(r, q, np.ones(r.dof), np.ones(r.dof))
     assert all(np.isfinite(v).all() for v in one.values())
@@ -140,11 +147,11 @@ def test_a_generator_given_apart_from_the_motion_agrees_with_the_along_z_path(na
     pack.flags.writeable = False
     c.pack = pack
     twin.__dict__[arrays.CACHE_KEY] = c
-    one, batch = _each(twin, q, qd, qdd), _each(twin, q[None], qd[None], qdd[None])
+    one, batch = _each(twin, q, qd, qdd), _batch_row(twin, q, qd, qdd)
     for k in want:
         s = max(1.0, np.abs(want[k]).max())
         np.testing.assert_allclose(one[k], want[k], rtol=0, atol=1e-12 * s, err_msg=k)
-        np.testing.assert_array_equal(batch[k][0], one[k], err_msg=k)
+        np.testing.assert_array_equal(batch[k], one[k], err_msg=k)
 
 
 def test_the_work_array_keeps_the_base_at_rest():
