@@ -6,8 +6,8 @@ by joint, the frame F_i, the generator Q̄_i, the pseudo-inertia J̄_i and (with
 Ω̇_i and the force block (Ω̇_i + Ω_i²) J̄_i, each written once into the joint's record of a flat
 work array (`work`); the backward pass sums them over subtrees; a last pass writes M, G or τ.
 The formulas, symbols and constants (lagdyn.arrays) are those of lagdyn.kernels, written in
-the same order of operations, with the same sin and cos (kernels.sincos): one state gives a
-batch of one's numbers bit for bit (tests/test_one_state.py).
+the same order of operations, with the same sin and cos (kernels.sincos): one state gives the
+batch kernels' numbers bit for bit (tests/test_one_state.py).
 
 States are 1-D float64 arrays of any strides, alignment and writability (one compiled
 signature for all of them: lagdyn.fast passes the user's array as it is); results are written

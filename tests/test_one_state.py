@@ -1,4 +1,4 @@
-"""lagdyn.one_state: the one-state kernel gives a batch of one's numbers bit for bit, for any
+"""lagdyn.one_state: the one-state kernel gives the batch kernels' numbers bit for bit, for any
 robot, state and array kind; it refuses a state that is not finite; the path of a generator
 given apart from the motion agrees with the along-z path; it compiles once per quantity."""
 from __future__ import annotations
@@ -42,7 +42,7 @@ def _batch_row(r, q, qd, qdd):
     return {k: v[0] for k, v in two.items()}
 
 
-def _same_as_a_batch_of_one(r, q, qd, qdd):
+def _same_as_the_batch_kernels(r, q, qd, qdd):
     one = _each(r, q, qd, qdd)
     batch = _batch_row(r, q, qd, qdd)
     for k in one:
@@ -51,13 +51,13 @@ def _same_as_a_batch_of_one(r, q, qd, qdd):
 
 
 @pytest.mark.parametrize("name", ROBOTS)
-def test_one_state_is_a_batch_of_one_bit_for_bit(name, load):
+def test_one_state_equals_the_batch_kernels_bit_for_bit(name, load):
     r = load(name)
 
     @settings(max_examples=examples(0.5))
     @given(states(r))
     def check(s):
-        _same_as_a_batch_of_one(r, *s)
+        _same_as_the_batch_kernels(r, *s)
     check()
 
 
@@ -66,7 +66,7 @@ def test_prismatic_joints_and_long_chains():
         rng = np.random.default_rng(1)
         for _ in range(5):
             q, qd, qdd = rng.normal(size=(3, r.dof))
-            _same_as_a_batch_of_one(r, q, qd, qdd)
+            _same_as_the_batch_kernels(r, q, qd, qdd)
 
 
 @settings(max_examples=examples(0.5))
@@ -75,7 +75,7 @@ def test_angles_beyond_the_exact_reduction(load, t, negative):
     """|q| past kernels.SINCOS_BOUND: libm's sin and cos, in both paths alike."""
     r = load("puma560")
     q = np.full(r.dof, -t if negative else t)
-    one = _same_as_a_batch_of_one(r, q, np.ones(r.dof), np.ones(r.dof))
+    one = _same_as_the_batch_kernels(r, q, np.ones(r.dof), np.ones(r.dof))
     assert all(np.isfinite(v).all() for v in one.values())
 
 
