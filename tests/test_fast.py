@@ -101,10 +101,10 @@ print(json.dumps(out))
 
 def test_each_kernel_compiles_once_and_joins_the_lanes(tmp_path):
     """From an empty cache, the API's batch and one-state calls compile each kernel for one
-    argument type only (a literal argument would make a second), but for one_state.evaluate's
-    one per quantity, and the kernels that carry
-    the arithmetic are mostly packed instructions (v...pd: four samples at once), not scalar
-    ones (v...sd): a signed index or a runtime stride would silently lose that."""
+    argument type only (a literal argument would make a second), one_state.evaluate once per
+    quantity; and the kernels that carry the arithmetic are mostly packed instructions
+    (v...pd: four samples at once), not scalar ones (v...sd): a signed index or a runtime
+    stride would silently lose that."""
     env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path)}
     res = subprocess.run([sys.executable, "-c", _KERNELS_REPORT], env=env, capture_output=True,
                          text=True, timeout=600)
