@@ -149,9 +149,9 @@ def stop() -> None:
 
 def kernel(f=None, *, inline: bool = False):
     """numba.njit(cache=True) without fastmath: results must equal the literal path's.
-    inline: numba inlines the function into each caller, at the IR level: one_state's pass
-    into each entry, where the entry's flags become constants, and kernels.sincos into the lanes
-    of the batch kernels and into one_state (a call costs more than sin and cos themselves)."""
+    inline: numba inlines the function into each caller, at the IR level: kernels.sincos into
+    the lanes of the batch kernels and into one_state.evaluate, one_state._mass into the pass
+    (a call, with its array arguments reference-counted, costs more than their arithmetic)."""
     if f is None:
         return lambda g: kernel(g, inline=inline)
     return numba.njit(cache=True, fastmath=False, error_model="numpy",

@@ -92,7 +92,8 @@ def evaluate(flags, q, qd, qdd, pack, w, M, v):
     (M q̈ + C)_i = Tr(F̃_i Q̄_iᵀ), G_i = −g · Q̄_i J̃_i e₄ and m_ij (`_mass`). Compiled once per
     quantity (SIGNATURES): an argument the quantity does not use is None, and numba drops the
     branches that test it (`is None`) before it types them; `flags` is a literal, so LLVM drops
-    the others. A call with that state alone costs, on panda, 1.3 µs for M and 1.4 µs for τ."""
+    the others. On panda a call of `robot.mass_matrix(q)` took 1.2 µs, of τ 1.3 µs
+    (`lagdyn bench`)."""
     n = q.shape[0]
     accel = (flags & WITH_ACCELERATION) != 0
     gravities = (flags & GRAVITIES) != 0
